@@ -1,0 +1,143 @@
+"""A validated set of contacts as arrays: the common input of every estimator."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from stability.contact import Contact
+from stability.errors import StabilityInputError
+from stability.pyramid import check_edges, edge_directions
+from stability.validation import positive
+from stability.wrench import edge_wrenches
+
+
+@dataclass(frozen=True, eq=False)
+class ContactSet:
+    """Contacts of one stance, stacked into arrays.
+
+    Attributes:
+        contacts: The contacts, in input order.
+        positions: Contact points, shape (n, 3) [m].
+        normals: Unit normals, shape (n, 3).
+        mu: Friction coefficients, shape (n,).
+        max_force: Per-contact caps on the normal force, shape (n,) [N].
+        effectors: Effector names in order of first appearance.
+        effector_index: For each contact, the index of its effector in ``effectors``, shape (n,).
+        effector_limits: Caps on each effector's summed normal force [N]; only effectors named
+            here are capped (limits on effectors without contacts are dropped).
+        edges: Sides of each friction pyramid.
+        reference: Moment reference point, the mean contact position, shape (3,) [m].
+    """
+
+    contacts: tuple[Contact, ...]
+    positions: np.ndarray
+    normals: np.ndarray
+    mu: np.ndarray
+    max_force: np.ndarray
+    effectors: tuple[str, ...]
+    effector_index: np.ndarray
+    effector_limits: Mapping[str, float]
+    edges: int
+    reference: np.ndarray
+
+    @classmethod
+    def build(
+        cls,
+        contacts: Iterable[Contact],
+        effector_limits: Mapping[str, float] | None = None,
+        edges: int = 4,
+    ) -> ContactSet:
+        """Validate and stack ``contacts``; raise :class:`StabilityInputError` on bad input."""
+        if isinstance(contacts, Contact):
+            raise StabilityInputError("contacts must be a sequence of Contact, got one Contact")
+        try:
+            contacts = tuple(contacts)
+        except TypeError as error:
+            raise StabilityInputError(
+                f"contacts must be a sequence of Contact, got {type(contacts).__name__}"
+            ) from error
+        if not contacts:
+            raise StabilityInputError("contacts must hold at least one Contact, got none")
+        for index, contact in enumerate(contacts):
+            if not isinstance(contact, Contact):
+                raise StabilityInputError(
+                    f"contacts[{index}] must be a stability.Contact, "
+                    f"got {type(contact).__name__}"
+                )
+        edges = check_edges(edges)
+        effectors = tuple(dict.fromkeys(c.effector for c in contacts))
+        limits = _check_effector_limits(effector_limits, effectors)
+        positions = np.array([c.position for c in contacts])
+        reference = positions.mean(axis=0)
+        fields = {
+            "positions": positions,
+            "normals": np.array([c.normal for c in contacts]),
+            "mu": np.array([c.mu for c in contacts]),
+            "max_force": np.array([c.max_force for c in contacts]),
+            "effector_index": np.array([effectors.index(c.effector) for c in contacts]),
+            "reference": reference,
+        }
+        for array in fields.values():
+            array.setflags(write=False)
+        return cls(
+            contacts=contacts,
+            effectors=effectors,
+            effector_limits=limits,
+            edges=edges,
+            **fields,
+        )
+
+    def __len__(self) -> int:
+        return len(self.contacts)
+
+    def single_contact_limits(self) -> np.ndarray:
+        """The most normal force each contact can carry on its own [N], shape (n,): its own cap,
+        or its effector's cap when that is lower."""
+        limits = self.max_force.copy()
+        for name, cap in self.effector_limits.items():
+            members = self.members(name)
+            limits[members] = np.minimum(limits[members], cap)
+        return limits
+
+    def edge_wrenches(self, members: np.ndarray | None = None) -> np.ndarray:
+        """Wrenches of pyramid edges at :meth:`single_contact_limits`, shape (n, edges, 6).
+
+        Moments are about :attr:`reference` [N, N m]; ``members`` selects contacts (all by
+        default).
+        """
+        if members is None:
+            members = np.arange(len(self))
+        directions = edge_directions(self.normals[members], self.mu[members], self.edges)
+        forces = self.single_contact_limits()[members, None, None] * directions
+        return edge_wrenches(self.positions[members], forces, self.reference)
+
+    def members(self, effector: str) -> np.ndarray:
+        """Indices of the contacts that belong to ``effector``."""
+        return np.flatnonzero(self.effector_index == self.effectors.index(effector))
+
+
+def _check_effector_limits(
+    effector_limits: Mapping[str, float] | None, effectors: tuple[str, ...]
+) -> dict[str, float]:
+    if effector_limits is None:
+        return {}
+    if not isinstance(effector_limits, Mapping):
+        raise StabilityInputError(
+            "effector_limits must map effector names to caps [N], "
+            f"got {type(effector_limits).__name__}"
+        )
+    limits = {}
+    for name, cap in effector_limits.items():
+        if not isinstance(name, str):
+            raise StabilityInputError(
+                f"effector_limits keys must be effector names (str), got {name!r}"
+            )
+        cap = positive(f"effector_limits[{name!r}]", cap)
+        # A limit on an effector with no contact constrains nothing (a swinging limb): keep
+        # only those in contact, so a planner may pass one limit table for every stance.
+        if name in effectors:
+            limits[name] = cap
+    return limits

@@ -1,0 +1,93 @@
+"""``evaluate``: the one entry point other planners call."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from stability.contact import Contact
+from stability.contact_set import ContactSet
+from stability.lp import Support
+from stability.methods import get_method
+from stability.minkowski import DEFAULT_MAX_VERTICES
+from stability.verdict import Verdict
+from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench, edge_wrenches
+
+
+def evaluate(
+    contacts: Sequence[Contact],
+    com,
+    mass: float,
+    method: str = "lp",
+    effector_limits: Mapping[str, float] | None = None,
+    edges: int = 4,
+    gravity=DEFAULT_GRAVITY,
+    com_acceleration=None,
+    angular_momentum_rate=None,
+    external_wrench=None,
+    *,
+    max_vertices: int = DEFAULT_MAX_VERTICES,
+) -> Verdict:
+    """Decide whether ``contacts`` can support the robot's load.
+
+    Args:
+        contacts: The stance's contacts.
+        com: Centre of mass in the world frame, shape (3,) [m].
+        mass: Total mass [kg].
+        method: Estimator name, one of :data:`stability.METHODS` ("lp", "minkowski", "hull",
+            "cone", "zmp").
+        effector_limits: Cap on each named effector's summed normal force [N].
+        edges: Sides of each friction pyramid (>= 3); see :mod:`stability.pyramid`.
+        gravity: Gravity vector [m/s^2].
+        com_acceleration: CoM acceleration [m/s^2]; None for a static pose.
+        angular_momentum_rate: Rate of angular momentum about the CoM [N m].
+        external_wrench: External (force [N], moment about the CoM [N m]), shape (6,).
+        max_vertices: Budget of the ``minkowski`` method's explicit sum.
+
+    Returns:
+        The :class:`Verdict`; ``strength_ratio`` scales with the load, so doubling ``mass``
+        and every limit together leaves it unchanged.
+
+    Raises:
+        StabilityInputError: an input is invalid (the message names it).
+        UnknownMethodError: ``method`` is not registered.
+        TooManyVerticesError: ``minkowski`` would exceed ``max_vertices``.
+    """
+    chosen = get_method(method)
+    contact_set = ContactSet.build(contacts, effector_limits, edges)
+    wrench = -disturbance_wrench(
+        com,
+        mass,
+        reference=contact_set.reference,
+        gravity=gravity,
+        com_acceleration=com_acceleration,
+        angular_momentum_rate=angular_momentum_rate,
+        external_wrench=external_wrench,
+    )
+    start = time.perf_counter()
+    support = chosen.solve(contact_set, wrench, {"max_vertices": max_vertices})
+    elapsed = time.perf_counter() - start
+    return verdict_of(support, chosen.name, contact_set, wrench, elapsed)
+
+
+def verdict_of(
+    support: Support, method: str, contact_set: ContactSet, wrench: np.ndarray, elapsed: float
+) -> Verdict:
+    """Wrap a method's :class:`Support` into a :class:`Verdict`, measuring the residual."""
+    residual = 0.0
+    if support.forces is not None:
+        applied = edge_wrenches(
+            contact_set.positions, support.forces[:, None, :], contact_set.reference
+        ).sum(axis=(0, 1))
+        residual = float(np.max(np.abs(applied - wrench)))
+    return Verdict(
+        stable=support.strength_ratio <= 1.0,
+        strength_ratio=support.strength_ratio,
+        method=method,
+        forces=support.forces,
+        residual=residual,
+        exact=support.exact,
+        solve_time=elapsed,
+    )

@@ -1,0 +1,74 @@
+"""Linearised friction cones: the ``edges``-sided pyramid of each contact.
+
+Convention (stable across releases; other planners rely on it). For a contact with unit normal
+``n`` and friction coefficient ``mu``:
+
+- ``a = (1, 0, 0)`` unless ``|n_x| > 0.9``, then ``a = (0, 1, 0)``;
+- ``t1 = normalize(n x a)``, ``t2 = n x t1`` (so ``t1 x t2 = n``);
+- ``b_j = cos(2 pi j / r) t1 + sin(2 pi j / r) t2`` for ``j = 0 .. r-1``;
+- edge ``j`` of the pyramid is ``n + mu b_j``; at the contact's force limit the edge force is
+  ``max_force (n + mu b_j)`` [N], whose normal component is exactly ``max_force``.
+
+The pyramid is inscribed in the friction cone, so it never claims more friction than ``mu``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stability.errors import StabilityInputError
+from stability.wrench import cross
+
+#: Smallest number of pyramid sides that encloses a volume.
+MIN_EDGES = 3
+
+
+def check_edges(edges) -> int:
+    """Return ``edges`` as an int >= 3, or raise :class:`StabilityInputError`."""
+    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < MIN_EDGES:
+        raise StabilityInputError(
+            f"edges (sides of the friction pyramid) must be an integer >= {MIN_EDGES}, "
+            f"got {edges!r}"
+        )
+    return int(edges)
+
+
+def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent vectors ``t1, t2`` for unit normals of shape (n, 3); each result is (n, 3)."""
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    helper = np.zeros_like(normals)
+    use_y = np.abs(normals[:, 0]) > 0.9
+    helper[~use_y, 0] = 1.0
+    helper[use_y, 1] = 1.0
+    t1 = cross(normals, helper)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = cross(normals, t1)
+    return t1, t2
+
+
+def edge_directions(normals: np.ndarray, mu: np.ndarray, edges: int = 4) -> np.ndarray:
+    """Pyramid edges ``n + mu b_j`` (not normalised), shape (n, edges, 3)."""
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    mu = np.asarray(mu, dtype=float).reshape(-1)
+    t1, t2 = tangent_basis(normals)
+    angles = 2.0 * np.pi * np.arange(edges) / edges
+    b = (
+        np.cos(angles)[None, :, None] * t1[:, None, :]
+        + np.sin(angles)[None, :, None] * t2[:, None, :]
+    )
+    return normals[:, None, :] + mu[:, None, None] * b
+
+
+def face_normals(normals: np.ndarray, mu: np.ndarray, edges: int = 4) -> np.ndarray:
+    """Inward unit normals ``a_j`` of the pyramid's faces, shape (n, edges, 3).
+
+    A force ``f`` lies in contact ``i``'s pyramid exactly when ``a_ij . f >= 0`` for every ``j``
+    (for ``mu > 0``). Face ``j`` lies between edges ``j`` and ``j + 1``; since the edges turn
+    counter-clockwise about ``n``, ``e_j x e_(j+1)`` points into the pyramid. For ``mu = 0`` the
+    pyramid is the ray along ``n`` and the faces are undefined (rows of NaN).
+    """
+    directions = edge_directions(normals, mu, edges)
+    faces = cross(directions, np.roll(directions, -1, axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        faces /= np.linalg.norm(faces, axis=2, keepdims=True)
+    return faces
