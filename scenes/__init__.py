@@ -1,3 +1,90 @@
-"""Robot models, ladder scenes and collision models (being built: see the scenes issue)."""
+"""Robot models, ladder scenes, collision queries and contact extraction.
 
-__all__: list[str] = []
+The single source of geometry for rung: pinocchio, coal, PyBullet and viser all see the shapes
+and link poses built here. Start with :meth:`Scene.load`::
+
+    from scenes import Scene, Stance
+    scene = Scene.load("ladder_caged", overrides=["ladder.rung_spacing=0.33"])
+    stance = scene.parse_stance("left_hand=6,right_hand=6,left_foot=2,right_foot=2")
+    scene.is_collision_free(q, stance=stance)
+    contacts = scene.contacts(q, stance)
+    limits = scene.effector_limits(stance)
+"""
+
+from scenes.cli_args import add_scene_arguments, load_scene_from_args
+from scenes.collision import Collision, CollisionChecker
+from scenes.config import (
+    CageConfig,
+    ContactsConfig,
+    FrictionConfig,
+    GroundConfig,
+    LadderConfig,
+    LimitsConfig,
+    RobotConfig,
+    SceneConfig,
+    WallConfig,
+    load_scene_config,
+    parse_override,
+    preset_names,
+)
+from scenes.errors import (
+    ConfigurationError,
+    ContactExtractionError,
+    RobotFileError,
+    SceneConfigError,
+    ScenesError,
+    StanceError,
+    UnknownFrameError,
+)
+from scenes.holds import Ground, Rung
+from scenes.humanoid import HumanoidParameters, humanoid_urdf
+from scenes.robot import Limb, Robot
+from scenes.robot_file import LIMBS, RobotDescription, load_robot_description
+from scenes.scene import GRAVITY, Scene
+from scenes.shapes import Shape
+from scenes.stance import OnGround, OnRung, Stance
+from scenes.world import World, WorldObject, build_world
+
+__all__ = [
+    "GRAVITY",
+    "LIMBS",
+    "CageConfig",
+    "Collision",
+    "CollisionChecker",
+    "ConfigurationError",
+    "ContactExtractionError",
+    "ContactsConfig",
+    "FrictionConfig",
+    "Ground",
+    "GroundConfig",
+    "HumanoidParameters",
+    "LadderConfig",
+    "Limb",
+    "LimitsConfig",
+    "OnGround",
+    "OnRung",
+    "Robot",
+    "RobotConfig",
+    "RobotDescription",
+    "RobotFileError",
+    "Rung",
+    "Scene",
+    "SceneConfig",
+    "SceneConfigError",
+    "ScenesError",
+    "Shape",
+    "Stance",
+    "StanceError",
+    "UnknownFrameError",
+    "WallConfig",
+    "World",
+    "WorldObject",
+    "add_scene_arguments",
+    "build_world",
+    "humanoid_urdf",
+    "load_robot_description",
+    "load_scene_config",
+    "load_scene_from_args",
+    "parse_override",
+    "preset_names",
+]

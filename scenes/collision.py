@@ -1,0 +1,233 @@
+"""Robot-vs-world and robot-vs-self collision queries through pinocchio's broadphase (coal).
+
+All robot and world shapes live in one pinocchio GeometryModel (world objects on the universe
+joint). The checked pairs are every robot geometry against every world object, plus robot
+pairs that are not neighbours (their links are not joined through links without geometry),
+not listed in the robot file's ``self_collision_ignore`` and not touching in the robot's zero
+configuration. A whitelist of (robot link, world object) pairs that may touch, built from a
+stance by :meth:`scenes.Scene.allowed_pairs`, switches pairs off for one query.
+
+Signed distances follow coal 3: negative when penetrating [m].
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from scenes.errors import UnknownFrameError
+from scenes.robot import Robot
+from scenes.world import World
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Collision:
+    """One colliding pair (closer than the margin).
+
+    Attributes:
+        first: Robot link name.
+        second: World object name, or robot link name for a self collision.
+        distance: Signed distance [m], negative when penetrating.
+        is_self: True for robot-vs-robot.
+    """
+
+    first: str
+    second: str
+    distance: float
+    is_self: bool
+
+
+class CollisionChecker:
+    """Owns the combined geometry model, its data, a kinematics data and a broadphase manager.
+
+    Not thread-safe: each query writes this object's pinocchio data.
+    """
+
+    def __init__(self, robot: Robot, world: World) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.geometry_model = robot.collision_model.copy()
+        self.robot_geometry_count = self.geometry_model.ngeoms
+        self.owner: list[str] = [
+            robot.geometry_link(i) for i in range(self.robot_geometry_count)
+        ]
+        for item in world.objects:
+            T = item.T_world_object
+            placement = pin.SE3(np.array(T[:3, :3]), np.array(T[:3, 3]))
+            geometry = pin.GeometryObject(item.name, 0, 0, placement, item.shape.to_coal())
+            self.geometry_model.addGeometryObject(geometry)
+            self.owner.append(item.name)
+        self.world_names = tuple(item.name for item in world.objects)
+        self._add_pairs()
+        self.geometry_data = pin.GeometryData(self.geometry_model)
+        self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
+            self.model, self.geometry_model, self.geometry_data
+        )
+        self._active_key: frozenset | None = None
+        self._margin: float | None = None
+        self._set_margin(0.0)
+        self._set_allowed(frozenset())
+
+    # -- pair selection ----------------------------------------------------------------------
+
+    def _geometric_parent(self, joint: int, joints_with_geometry: set[int]) -> int:
+        """The nearest ancestor joint that carries geometry (0 for the universe)."""
+        parent = self.model.parents[joint]
+        while parent > 0 and parent not in joints_with_geometry:
+            parent = self.model.parents[parent]
+        return parent
+
+    def _add_pairs(self) -> None:
+        objects = self.geometry_model.geometryObjects
+        n_robot = self.robot_geometry_count
+        joints = [objects[i].parentJoint for i in range(n_robot)]
+        with_geometry = set(joints)
+        ignore = {frozenset(pair) for pair in self.robot.self_collision_ignore}
+        # neighbours: same joint, or one is the other's nearest ancestor with geometry
+        neighbour = set()
+        for joint in with_geometry:
+            parent = self._geometric_parent(joint, with_geometry)
+            neighbour.add(frozenset((joint, parent)))
+        candidates = []
+        for i in range(n_robot):
+            for j in range(i + 1, n_robot):
+                if joints[i] == joints[j] or frozenset((joints[i], joints[j])) in neighbour:
+                    continue
+                if frozenset((self.owner[i], self.owner[j])) in ignore:
+                    continue
+                candidates.append((i, j))
+        # drop robot pairs already touching in the zero configuration
+        touching = self._touching_at_neutral(candidates)
+        self.self_pairs = tuple(pair for pair in candidates if pair not in touching)
+        if touching:
+            logger.info(
+                "ignoring %d self pairs that touch in the zero configuration: %s",
+                len(touching),
+                ", ".join(f"{self.owner[i]}/{self.owner[j]}" for i, j in sorted(touching)),
+            )
+        self.world_pairs = tuple(
+            (i, j)
+            for i in range(n_robot)
+            for j in range(n_robot, self.geometry_model.ngeoms)
+        )
+        for i, j in self.self_pairs + self.world_pairs:
+            self.geometry_model.addCollisionPair(pin.CollisionPair(i, j))
+        self.pair_index = {
+            (cp.first, cp.second): k for k, cp in enumerate(self.geometry_model.collisionPairs)
+        }
+
+    def _touching_at_neutral(self, candidates) -> set[tuple[int, int]]:
+        q = self.robot.neutral()
+        data = self.model.createData()
+        geometry_data = pin.GeometryData(self.geometry_model)
+        pin.updateGeometryPlacements(self.model, data, self.geometry_model, geometry_data, q)
+        touching = set()
+        for i, j in candidates:
+            request, result = coal.CollisionRequest(), coal.CollisionResult()
+            objects = self.geometry_model.geometryObjects
+            if coal.collide(objects[i].geometry, _transform(geometry_data.oMg[i]),
+                            objects[j].geometry, _transform(geometry_data.oMg[j]),
+                            request, result):
+                touching.add((i, j))
+        return touching
+
+    # -- whitelist and margin ----------------------------------------------------------------
+
+    def geometries_of(self, name: str) -> list[int]:
+        """Geometry indices of a robot link or a world object."""
+        indices = [k for k, owner in enumerate(self.owner) if owner == name]
+        if not indices:
+            raise UnknownFrameError(
+                f"no robot link with geometry or world object named {name!r}; world objects: "
+                f"{', '.join(self.world_names[:12])}{'...' if len(self.world_names) > 12 else ''}"
+            )
+        return indices
+
+    def _set_allowed(self, allowed: frozenset) -> None:
+        """Activate every pair except the (link, object) pairs in ``allowed``."""
+        if allowed == self._active_key:
+            return
+        n = self.geometry_model.ngeoms
+        matrix = np.ones((n, n), dtype=bool)
+        for link, item in allowed:
+            for i in self.geometries_of(link):
+                for j in self.geometries_of(item):
+                    matrix[min(i, j), max(i, j)] = False
+        self.geometry_data.setActiveCollisionPairs(self.geometry_model, matrix, True)
+        self._active_key = allowed
+
+    def _set_margin(self, margin: float) -> None:
+        if margin == self._margin:
+            return
+        if not (np.isfinite(margin) and margin >= 0.0):
+            raise ValueError(f"collision margin must be >= 0 [m], got {margin}")
+        n = self.geometry_model.ngeoms
+        self.geometry_data.setSecurityMargins(
+            self.geometry_model, np.full((n, n), float(margin)), True, True
+        )
+        self._margin = margin
+
+    # -- queries -----------------------------------------------------------------------------
+
+    def is_collision_free(
+        self, q: np.ndarray, *, allowed: Iterable[tuple[str, str]] = (), margin: float = 0.0
+    ) -> bool:
+        """True if no checked, non-allowed pair is closer than ``margin`` [m]."""
+        self._set_allowed(frozenset(allowed))
+        self._set_margin(margin)
+        return not pin.computeCollisions(self.model, self.data, self.broadphase, q, True)
+
+    def collisions(
+        self, q: np.ndarray, *, allowed: Iterable[tuple[str, str]] = (), margin: float = 0.0
+    ) -> list[Collision]:
+        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first."""
+        self._set_allowed(frozenset(allowed))
+        self._set_margin(margin)
+        if not pin.computeCollisions(self.model, self.data, self.broadphase, q, False):
+            return []
+        # the broadphase leaves results of unvisited pairs stale: redo the active pairs exactly
+        pin.computeCollisions(self.geometry_model, self.geometry_data, False)
+        found: dict[tuple[str, str], Collision] = {}
+        for k, pair in enumerate(self.geometry_model.collisionPairs):
+            if not self.geometry_data.activeCollisionPairs[k]:
+                continue
+            result = self.geometry_data.collisionResults[k]
+            if not result.isCollision():
+                continue
+            distance = min(c.penetration_depth for c in result.getContacts())
+            i, j = pair.first, pair.second
+            key = (self.owner[i], self.owner[j])
+            is_self = j < self.robot_geometry_count
+            if key not in found or distance < found[key].distance:
+                found[key] = Collision(key[0], key[1], float(distance), is_self)
+        return sorted(found.values(), key=lambda c: c.distance)
+
+    def distance(self, q: np.ndarray, first: str, second: str) -> float:
+        """Signed distance [m] between two named bodies (robot links or world objects):
+        the minimum over their geometries, negative when penetrating."""
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry_model,
+                                     self.geometry_data, q)
+        objects = self.geometry_model.geometryObjects
+        best = np.inf
+        for i in self.geometries_of(first):
+            for j in self.geometries_of(second):
+                request, result = coal.DistanceRequest(), coal.DistanceResult()
+                value = coal.distance(
+                    objects[i].geometry, _transform(self.geometry_data.oMg[i]),
+                    objects[j].geometry, _transform(self.geometry_data.oMg[j]),
+                    request, result,
+                )
+                best = min(best, float(value))
+        return best
+
+
+def _transform(placement: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(placement.rotation, placement.translation)
