@@ -12,6 +12,7 @@ from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.counts import cumulative_minkowski_counts, minkowski_vertex_count
 from stability.errors import (
+    NotApplicableError,
     StabilityError,
     StabilityInputError,
     TooManyVerticesError,
@@ -36,6 +37,7 @@ __all__ = [
     "ConvexPolygon",
     "ForceLimitedProblem",
     "Method",
+    "NotApplicableError",
     "PlaneFrame",
     "StabilityError",
     "StabilityInputError",

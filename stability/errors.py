@@ -20,3 +20,7 @@ class UnknownMethodError(StabilityInputError):
 
 class TooManyVerticesError(StabilityError):
     """An explicit Minkowski sum would exceed the configured vertex budget."""
+
+
+class NotApplicableError(StabilityInputError):
+    """The method does not apply to these contacts (ZMP on non-coplanar contacts)."""

@@ -20,6 +20,7 @@ G = 9.81
 def ladder_stance(
     contacts_per_limb: int = 1,
     *,
+    hand_contacts: int | None = None,
     mass: float = 48.0,
     hand_height: float = 1.0,
     rung_radius: float = 0.02,
@@ -36,6 +37,7 @@ def ladder_stance(
     Args:
         contacts_per_limb: Point contacts per limb (>= 1): spread along the rung for feet, and
             around the far side of the rung for hands.
+        hand_contacts: Point contacts per hand, when it differs from ``contacts_per_limb``.
         mass: Robot mass [kg]; the default foot cap is ``2 m g`` as in the paper's code.
         hand_height: Height of the hand rung above the foot rung [m].
         rung_radius: Rung radius [m].
@@ -46,20 +48,21 @@ def ladder_stance(
         foot_limit: Cap on each foot contact's normal force [N]; default ``2 m g``.
         limbs: Which limbs are in contact (drop one for a three-point stance).
     """
-    k = whole("contacts_per_limb", contacts_per_limb, minimum=1)
+    k_foot = whole("contacts_per_limb", contacts_per_limb, minimum=1)
+    k_hand = k_foot if hand_contacts is None else whole("hand_contacts", hand_contacts, minimum=1)
     mass = positive("mass", mass)
     foot_cap = 2.0 * mass * G if foot_limit is None else positive("foot_limit", foot_limit)
     contacts = []
     for limb in limbs:
         side = 1.0 if limb.startswith("left") else -1.0
         if limb.endswith("foot"):
-            offsets = np.linspace(-0.05, 0.05, k) if k > 1 else np.zeros(1)
+            offsets = np.linspace(-0.05, 0.05, k_foot) if k_foot > 1 else np.zeros(1)
             for dy in offsets:
                 position = [0.0, side * foot_spacing / 2 + dy, rung_radius]
                 contacts.append(Contact(position, [0.0, 0.0, 1.0], mu, foot_cap, limb))
         else:
             # On the far side of the rung, from 45 deg above its axis to 30 deg below it.
-            angles = np.radians(np.linspace(45.0, -30.0, k)) if k > 1 else np.zeros(1)
+            angles = np.radians(np.linspace(45.0, -30.0, k_hand)) if k_hand > 1 else np.zeros(1)
             for angle in angles:
                 normal = np.array([np.cos(angle), 0.0, np.sin(angle)])
                 position = np.array([0.0, side * hand_spacing / 2, hand_height])

@@ -20,7 +20,7 @@ from stability.errors import TooManyVerticesError
 from stability.gauge import SpanHull
 
 #: Default budget on the candidate points of one Minkowski addition (before pruning).
-DEFAULT_MAX_VERTICES = 20_000
+DEFAULT_MAX_VERTICES = 5_000
 
 
 def effector_generators(contact_set: ContactSet) -> list[np.ndarray]:

@@ -9,7 +9,7 @@ import numpy as np
 
 from stability.contact import Contact
 from stability.contact_set import ContactSet
-from stability.errors import StabilityInputError
+from stability.errors import NotApplicableError
 from stability.lp import Support
 from stability.polygon import ConvexPolygon, PlaneFrame
 from stability.pyramid import tangent_basis
@@ -40,14 +40,14 @@ def contact_plane(contact_set: ContactSet) -> PlaneFrame:
     normal (ZMP is undefined there)."""
     normal = contact_set.normals[0]
     if np.max(np.linalg.norm(contact_set.normals - normal, axis=1)) > COPLANAR_TOLERANCE:
-        raise StabilityInputError(
-            "ZMP needs contacts with one common normal; got normals "
-            f"{np.round(contact_set.normals, 6).tolist()}"
+        distinct = len(np.unique(np.round(contact_set.normals, 6), axis=0))
+        raise NotApplicableError(
+            f"ZMP needs flat contacts with one common normal; these have {distinct} normals"
         )
     origin = contact_set.positions[0]
     heights = (contact_set.positions - origin) @ normal
     if np.max(np.abs(heights)) > COPLANAR_TOLERANCE:
-        raise StabilityInputError(
+        raise NotApplicableError(
             "ZMP needs contacts in one plane normal to their common normal; contact heights "
             f"along it differ by {float(np.ptp(heights)):.3g} m"
         )

@@ -1,0 +1,183 @@
+"""The JSON stance format read by ``rung check``.
+
+A stance file is one JSON object::
+
+    {
+      "mass": 48.0,                         # [kg]
+      "com": [-0.3, 0.0, 0.9],              # [m], world frame
+      "contacts": [                          # one object per point contact
+        {"position": [0.0, 0.12, 0.0],       # [m]
+         "normal": [0.0, 0.0, 1.0],          # force direction on the robot
+         "mu": 0.4,
+         "max_force": 941.8,                 # [N], cap on the normal force
+         "effector": "left_foot"}
+      ],
+      "effector_limits": {"left_hand": 75.0},   # optional, [N] per effector
+      "edges": 4,                                # optional, friction pyramid sides
+      "gravity": [0.0, 0.0, -9.81],              # optional, [m/s^2]
+      "com_acceleration": [0.0, 0.0, 0.0],       # optional, [m/s^2]
+      "angular_momentum_rate": [0.0, 0.0, 0.0],  # optional, [N m]
+      "external_wrench": [0, 0, 0, 0, 0, 0]      # optional, [N, N m] about the CoM
+    }
+
+Other top-level keys (such as the joint values a ``rung pose`` candidate carries) are ignored
+with a log message, except that a key that looks like a misspelt field is an error.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stability.contact import Contact
+from stability.contact_set import ContactSet
+from stability.errors import StabilityInputError
+from stability.evaluate import evaluate
+from stability.verdict import Verdict
+from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench
+
+logger = logging.getLogger(__name__)
+
+REQUIRED = ("mass", "com", "contacts")
+OPTIONAL = (
+    "effector_limits",
+    "edges",
+    "gravity",
+    "com_acceleration",
+    "angular_momentum_rate",
+    "external_wrench",
+)
+CONTACT_FIELDS = ("position", "normal", "mu", "max_force", "effector")
+
+
+class StanceFileError(StabilityInputError):
+    """A stance file is unreadable or malformed; the message gives the file and field path."""
+
+
+@dataclass(frozen=True, eq=False)
+class StanceFile:
+    """A stance and load read from JSON (fields as in :func:`stability.evaluate`)."""
+
+    path: str
+    contacts: tuple[Contact, ...]
+    com: np.ndarray
+    mass: float
+    effector_limits: dict[str, float] | None = None
+    edges: int = 4
+    gravity: tuple[float, float, float] = DEFAULT_GRAVITY
+    com_acceleration: np.ndarray | None = None
+    angular_momentum_rate: np.ndarray | None = None
+    external_wrench: np.ndarray | None = None
+
+    def evaluate(self, method: str = "lp") -> Verdict:
+        """Run ``method`` on this stance."""
+        return evaluate(
+            self.contacts,
+            self.com,
+            self.mass,
+            method=method,
+            effector_limits=self.effector_limits,
+            edges=self.edges,
+            gravity=self.gravity,
+            com_acceleration=self.com_acceleration,
+            angular_momentum_rate=self.angular_momentum_rate,
+            external_wrench=self.external_wrench,
+        )
+
+
+def load_stance_file(path: str | Path) -> StanceFile:
+    """Read and validate a stance file; raise :class:`StanceFileError` naming the field."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as error:
+        raise StanceFileError(f"{path}: cannot read the file: {error.strerror}") from error
+    except json.JSONDecodeError as error:
+        raise StanceFileError(
+            f"{path}: not valid JSON at line {error.lineno} column {error.colno}: {error.msg}"
+        ) from error
+    return parse_stance(data, source=str(path))
+
+
+def parse_stance(data, source: str = "<stance>") -> StanceFile:
+    """Validate already-decoded JSON data as a stance (see the module docstring)."""
+    if not isinstance(data, dict):
+        raise StanceFileError(f"{source}: the top level must be an object, got {_kind(data)}")
+    known = REQUIRED + OPTIONAL
+    for key in data:
+        if key in known:
+            continue
+        close = difflib.get_close_matches(key, known, n=1, cutoff=0.8)
+        if close:
+            raise StanceFileError(
+                f"{source}: unknown field {key!r}; did you mean {close[0]!r}?"
+            )
+        logger.info("%s: ignoring field %r (not part of the stance schema)", source, key)
+    for key in REQUIRED:
+        if key not in data:
+            raise StanceFileError(f"{source}: missing required field {key!r}")
+    contacts = _contacts(data["contacts"], source)
+    fields = {}
+    for key in ("com", "mass", "edges", "gravity", "com_acceleration", "angular_momentum_rate",
+                "external_wrench"):
+        if key in data:
+            fields[key] = data[key]
+    limits = data.get("effector_limits")
+    if limits is not None and not isinstance(limits, dict):
+        raise StanceFileError(
+            f"{source}: effector_limits must be an object of effector name -> cap [N], "
+            f"got {_kind(limits)}"
+        )
+    stance = StanceFile(path=source, contacts=contacts, effector_limits=limits, **fields)
+    try:
+        # Validate every remaining field with the checks evaluate() applies, naming the file.
+        ContactSet.build(stance.contacts, stance.effector_limits, stance.edges)
+        disturbance_wrench(
+            stance.com,
+            stance.mass,
+            reference=np.zeros(3),
+            gravity=stance.gravity,
+            com_acceleration=stance.com_acceleration,
+            angular_momentum_rate=stance.angular_momentum_rate,
+            external_wrench=stance.external_wrench,
+        )
+    except StabilityInputError as error:
+        raise StanceFileError(f"{source}: {error}") from error
+    return stance
+
+
+def _contacts(entries, source: str) -> tuple[Contact, ...]:
+    if not isinstance(entries, list) or not entries:
+        raise StanceFileError(
+            f"{source}: contacts must be a non-empty list of objects, got {_kind(entries)}"
+        )
+    contacts = []
+    for index, entry in enumerate(entries):
+        where = f"{source}: contacts[{index}]"
+        if not isinstance(entry, dict):
+            raise StanceFileError(f"{where} must be an object, got {_kind(entry)}")
+        missing = [name for name in CONTACT_FIELDS if name not in entry]
+        if missing:
+            raise StanceFileError(f"{where} is missing {', '.join(missing)}")
+        extra = [name for name in entry if name not in CONTACT_FIELDS]
+        if extra:
+            raise StanceFileError(
+                f"{where} has unknown field(s) {', '.join(map(repr, extra))}; "
+                f"expected {', '.join(CONTACT_FIELDS)}"
+            )
+        try:
+            contacts.append(Contact(**entry))
+        except StabilityInputError as error:
+            raise StanceFileError(f"{where}: {error}") from error
+    return tuple(contacts)
+
+
+def _kind(value) -> str:
+    return {dict: "an object", list: "a list", str: "a string"}.get(
+        type(value), repr(value)
+    )
