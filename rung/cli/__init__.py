@@ -16,7 +16,7 @@ from rung import __version__
 from rung.errors import RungError
 
 #: Subcommand modules, in the order ``rung --help`` lists them.
-COMMANDS = ("check", "bench")
+COMMANDS = ("check", "bench", "scene")
 
 #: Exit status for bad input (malformed files, unknown names, impossible values).
 EXIT_BAD_INPUT = 2

@@ -1,0 +1,185 @@
+"""Scene files: presets, validation errors naming file/key/expectation, --set overrides, CLI."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+
+import pytest
+
+from scenes import (
+    Scene,
+    SceneConfig,
+    SceneConfigError,
+    add_scene_arguments,
+    load_scene_config,
+    load_scene_from_args,
+    parse_override,
+    preset_names,
+)
+from scenes.config import PRESETS_DIR
+
+
+def test_presets_ship_and_default_is_caged():
+    assert {"ladder_caged", "ladder_open", "flat_ground"} <= set(preset_names())
+    config, path = load_scene_config()
+    assert path == PRESETS_DIR / "ladder_caged.toml"
+    assert config.cage.enabled and config.ladder.enabled and config.wall.enabled
+    assert config.ladder.rung_spacing == 0.30
+    assert config.ladder.rung_diameter == 0.04
+    assert config.friction.rungs == 0.4 and config.friction.ground == 0.4
+    assert config.limits.foot_weight_factor == 2.0
+
+
+def test_preset_files_match_the_code_defaults():
+    """The caged preset writes out every default, so the two cannot drift apart."""
+    config, _ = load_scene_config("ladder_caged")
+    defaults = SceneConfig(name="ladder_caged", description=config.description)
+    assert config == defaults
+
+
+def test_caged_ladder_allows_six_rungs_of_climb_inside_the_cage(caged_scene):
+    heights = [rung.centre[2] for rung in caged_scene.rungs]
+    assert len(heights) >= 6
+    inside = [h for h in heights if h >= caged_scene.config.cage.start_height]
+    assert len(inside) >= 3
+    spacing = [b - a for a, b in itertools.pairwise(heights)]
+    assert spacing == pytest.approx([0.30] * len(spacing))
+    assert caged_scene.rungs[0].radius == pytest.approx(0.02)
+    kinds = {item.kind for item in caged_scene.world.objects}
+    assert kinds == {"ground", "rung", "rail", "hoop", "bar", "wall"}
+
+
+def test_open_and_flat_presets(open_scene, flat_scene):
+    assert not any(item.kind in ("hoop", "bar") for item in open_scene.world.objects)
+    assert len(open_scene.rungs) == 12
+    assert [item.kind for item in flat_scene.world.objects] == ["ground"]
+    assert flat_scene.rungs == ()
+
+
+def _scene_file(tmp_path, text: str):
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[ladder]\nrung_spacng = 0.3\n",
+         r"unknown key ladder\.rung_spacng; valid keys in \[ladder\]: enabled, distance"),
+        ("[laddr]\n", r"unknown key laddr; valid keys: name, description, robot"),
+        ('[ladder]\nrung_spacing = "wide"\n', r"ladder\.rung_spacing = 'wide': expected a number"),
+        ("[ladder]\nrung_count = 6.5\n", r"ladder\.rung_count = 6\.5: expected an integer"),
+        ("[cage]\nenabled = 1\n", r"cage\.enabled = 1: expected true or false"),
+        ("[ladder]\nrung_spacing = -0.3\n",
+         r"ladder\.rung_spacing = -0\.3: expected a number > 0 \[m\]"),
+        ("[ladder]\nrung_diameter = 0.5\n",
+         r"ladder\.rung_diameter = 0\.5: expected less than ladder\.rung_spacing"),
+        ("[ladder]\nincline = 80.0\n", r"ladder\.incline = 80\.0: expected an angle in \[0, 75\)"),
+        ("[cage]\nclearance = 0.3\n",
+         r"cage\.clearance = 0\.3: expected more than half cage\.width.*behind the rungs"),
+        ("[cage]\nstart_height = 9.0\n", r"cage\.start_height = 9\.0: expected below the top"),
+        ("[ladder]\nenabled = false\n", r"cage\.enabled = True: expected false when"),
+        ("[robot]\nstart_xy = [0.0]\n", r"robot\.start_xy = \[0\.0\]: expected a list of 2"),
+        ("[friction]\nrungs = -0.1\n", r"friction\.rungs = -0\.1: expected a number >= 0"),
+        ("[limits]\nhand_max_force = 0.0\n", r"limits\.hand_max_force = 0\.0: expected"),
+        ("ladder = 3\n", r"ladder = 3: expected a table"),
+    ],
+)
+def test_each_bad_field_names_file_key_and_expectation(tmp_path, text, message):
+    path = _scene_file(tmp_path, text)
+    with pytest.raises(SceneConfigError, match=message) as info:
+        load_scene_config(path)
+    assert str(path) in str(info.value)
+
+
+def test_cage_that_cuts_a_rung_is_caught_on_the_built_shapes(tmp_path):
+    # passes the field checks, but the hoop at 2.1 m meets rung 7 where its straps reach
+    # the rails, which only the coal check on the built geometry sees
+    path = _scene_file(tmp_path, "[cage]\nstart_height = 2.1\nwidth = 0.3\nclearance = 0.5\n"
+                       "[ladder]\nrail_depth = 0.04\n")
+    load_scene_config(path)  # the fields are valid one by one
+    with pytest.raises(SceneConfigError, match=r"cage = .*intersects rung_7") as info:
+        Scene.load(path)
+    assert str(path) in str(info.value)
+
+
+def test_not_toml_and_missing_file(tmp_path):
+    path = _scene_file(tmp_path, "[ladder\n")
+    with pytest.raises(SceneConfigError, match="not valid TOML"):
+        load_scene_config(path)
+    with pytest.raises(SceneConfigError, match=r"neither a file nor a preset.*ladder_caged"):
+        load_scene_config("no_such_scene")
+
+
+def test_unknown_robot_file(tmp_path):
+    path = _scene_file(tmp_path, '[robot]\nfile = "nobody.toml"\n')
+    with pytest.raises(SceneConfigError, match=r"robot.file = 'nobody.toml'"):
+        Scene.load(path)
+
+
+def test_overrides_apply(tmp_path):
+    config, _ = load_scene_config("ladder_caged", ["ladder.rung_spacing=0.33",
+                                                   "cage.enabled=false", "robot.file=humanoid",
+                                                   "robot.start_xy=[0.1, -0.2]"])
+    assert config.ladder.rung_spacing == 0.33
+    assert config.cage.enabled is False
+    assert config.robot.start_xy == (0.1, -0.2)
+    scene = Scene.load("ladder_open", ["ladder.rung_spacing=0.33", "ladder.first_rung_height=0.4"])
+    for rung in scene.rungs:
+        assert rung.centre[2] == pytest.approx(0.4 + (rung.index - 1) * 0.33)
+
+
+def test_inclined_ladder_rungs_follow_the_rails():
+    config, _ = load_scene_config("ladder_open", ["ladder.incline=15", "wall.enabled=false"])
+    from scenes import build_world
+
+    world = build_world(config)
+    import math
+
+    for rung in world.rungs:
+        along = 0.3 + (rung.index - 1) * 0.3
+        assert rung.centre[0] == pytest.approx(0.45 + along * math.sin(math.radians(15)))
+        assert rung.centre[2] == pytest.approx(along * math.cos(math.radians(15)))
+
+
+def test_bad_overrides_name_the_set_option():
+    with pytest.raises(SceneConfigError, match=r"--set .*ladder\.rung_spacing = -1"):
+        load_scene_config("ladder_caged", ["ladder.rung_spacing=-1"])
+    with pytest.raises(SceneConfigError, match=r"unknown key ladder\.spacing"):
+        load_scene_config("ladder_caged", ["ladder.spacing=0.3"])
+    with pytest.raises(SceneConfigError, match=r"expected KEY.PATH=VALUE"):
+        parse_override("ladder.rung_spacing")
+    with pytest.raises(SceneConfigError, match="is a value, not a table"):
+        load_scene_config("ladder_caged", ["description.x=1"])
+    assert parse_override("a.b=0.33") == ("a.b", 0.33)
+    assert parse_override("a.b=true") == ("a.b", True)
+    assert parse_override("a.b=humanoid") == ("a.b", "humanoid")
+
+
+def test_shared_scene_arguments():
+    parser = argparse.ArgumentParser()
+    add_scene_arguments(parser)
+    args = parser.parse_args(["--scene", "ladder_open", "--set", "ladder.rung_count=8",
+                              "--set", "ladder.rung_spacing=0.28"])
+    scene = load_scene_from_args(args)
+    assert len(scene.rungs) == 8
+    assert scene.rungs[1].centre[2] - scene.rungs[0].centre[2] == pytest.approx(0.28)
+    assert parser.parse_args([]).scene == "ladder_caged"
+
+
+def test_cli_scene_show_json(capsys):
+    from rung.cli import main
+
+    assert main(["scene", "show", "ladder_caged", "--set", "ladder.rung_count=9", "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["robot"]["dof"] == 39
+    assert 48 <= shown["robot"]["mass_kg"] <= 55
+    assert len([h for h in shown["holds"] if h["kind"] == "rung"]) == 9
+    assert shown["config"]["ladder"]["rung_count"] == 9
+    assert main(["scene", "show", "flat_ground"]) == 0
+    assert "flat_ground" in capsys.readouterr().out
+    assert main(["scene", "show", "ladder_caged", "--set", "ladder.rung_spacing=-1"]) == 2
+    assert "ladder.rung_spacing = -1" in capsys.readouterr().err
