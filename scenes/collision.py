@@ -71,6 +71,8 @@ class CollisionChecker:
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             self.model, self.geometry_model, self.geometry_data
         )
+        for request in self.geometry_data.collisionRequests:
+            request.enable_contact = True  # contacts carry the signed distance
         self._active_key: frozenset | None = None
         self._margin: float | None = None
         self._set_margin(0.0)
