@@ -130,6 +130,9 @@ def _parse_hold(item: str, value: str, rung_count: int | None, has_ground: bool)
             "'ground' or 'none'"
         ) from error
     if index < 1 or (rung_count is not None and index > rung_count):
-        valid = f"1..{rung_count}" if rung_count is not None else ">= 1"
+        if rung_count == 0:
+            valid = "none (this scene has no ladder)"
+        else:
+            valid = f"1..{rung_count}" if rung_count is not None else ">= 1"
         raise StanceError(f"stance item {item!r}: rung {index} out of range; valid rungs: {valid}")
     return OnRung(index, along)
