@@ -109,7 +109,7 @@ class Robot:
             for geometry in self.collision_model.geometryObjects:
                 if isinstance(geometry.geometry, coal.Cylinder):
                     shape = geometry.geometry
-                    geometry.geometry = coal.Capsule(shape.radius, shape.halfLength)
+                    geometry.geometry = coal.Capsule(shape.radius, 2.0 * shape.halfLength)
         self.mass = float(pin.computeTotalMass(self.model))
         self.joint_names = tuple(self.model.names[2:])
         self._joint_q_index = {

@@ -118,7 +118,7 @@ class Shape:
             return coal.Sphere(self.radius)
         if self.kind == "cylinder":
             return coal.Cylinder(self.radius, self.length)
-        return coal.Capsule(self.radius, 0.5 * self.length)
+        return coal.Capsule(self.radius, self.length)
 
     @staticmethod
     def from_coal(geometry: coal.CollisionGeometry) -> Shape:

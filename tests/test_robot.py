@@ -326,3 +326,46 @@ def test_urdf_link_without_inertial_is_rejected(tmp_path):
 def test_unknown_builtin_robot_name():
     with pytest.raises(RobotFileError, match="built-in robot: humanoid"):
         Robot.load("hubo9000")
+
+
+def test_capsules_span_their_segments(humanoid):
+    """A limb capsule's total extent (cylinder plus two caps) is its Table I segment length."""
+    lengths = {"left_upper_leg": 0.35, "right_lower_leg": 0.35, "left_upper_arm": 0.25,
+               "right_lower_arm": 0.25, "left_finger1_proximal": PARAMS.phalanx_lengths[0],
+               "left_finger1_distal": PARAMS.phalanx_lengths[1]}
+    for index, geometry in enumerate(humanoid.collision_model.geometryObjects):
+        link = humanoid.geometry_link(index)
+        if link in lengths:
+            capsule = geometry.geometry
+            assert 2 * (capsule.halfLength + capsule.radius) == pytest.approx(lengths[link])
+
+
+def test_no_self_pair_is_dropped_for_touching_at_zero(caged_scene):
+    """Only neighbours and the listed finger pairs are skipped: the zero pose is clear."""
+    checker = caged_scene.collision
+    n = checker.robot_geometry_count
+    joints = [checker.geometry_model.geometryObjects[i].parentJoint for i in range(n)]
+    ignored = {frozenset(p) for p in caged_scene.robot.self_collision_ignore}
+    kept = set(checker.self_pairs)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if (i, j) in kept or joints[i] == joints[j]:
+                continue
+            names = frozenset((checker.owner[i], checker.owner[j]))
+            parent_i = caged_scene.model.parents[joints[i]]
+            parent_j = caged_scene.model.parents[joints[j]]
+            # not kept: listed, or neighbours through links without geometry
+            assert names in ignored or _chain_without_geometry(
+                caged_scene.model, joints, joints[i], joints[j]) or parent_i == joints[j] \
+                or parent_j == joints[i], names
+
+
+def _chain_without_geometry(model, joints_with_geometry, a, b) -> bool:
+    carrying = set(joints_with_geometry)
+    for child, parent in ((a, b), (b, a)):
+        joint = model.parents[child]
+        while joint > 0 and joint not in carrying:
+            joint = model.parents[joint]
+        if joint == parent:
+            return True
+    return False
