@@ -10,6 +10,7 @@ from rung.errors import RungError
 #: Benchmark name -> module with ``run(*, repeats: int) -> None``.
 BENCHMARKS = {
     "stability": "rung.bench.stability",
+    "scene": "rung.bench.scene",
 }
 
 
