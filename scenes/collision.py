@@ -73,6 +73,12 @@ class CollisionChecker:
         )
         for request in self.geometry_data.collisionRequests:
             request.enable_contact = True  # contacts carry the signed distance
+        self._pair_first = np.array([cp.first for cp in self.geometry_model.collisionPairs])
+        self._pair_second = np.array([cp.second for cp in self.geometry_model.collisionPairs])
+        self._half_extents = np.array(
+            [_local_half_extents(g.geometry) for g in self.geometry_model.geometryObjects]
+        )
+        self._active = np.ones(len(self._pair_first), dtype=bool)
         self._active_key: frozenset | None = None
         self._margin: float | None = None
         self._set_margin(0.0)
@@ -164,6 +170,7 @@ class CollisionChecker:
                 for j in self.geometries_of(item):
                     matrix[min(i, j), max(i, j)] = False
         self.geometry_data.setActiveCollisionPairs(self.geometry_model, matrix, True)
+        self._active = matrix[self._pair_first, self._pair_second]
         self._active_key = allowed
 
     def _set_margin(self, margin: float) -> None:
@@ -190,22 +197,41 @@ class CollisionChecker:
     def collisions(
         self, q: np.ndarray, *, allowed: Iterable[tuple[str, str]] = (), margin: float = 0.0
     ) -> list[Collision]:
-        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first."""
+        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first.
+
+        Pairs whose world-aligned bounding boxes (inflated by the margin) overlap are checked
+        exactly with coal; the broadphase's own per-pair results are not read, since it leaves
+        the results of pairs it did not visit stale.
+        """
         self._set_allowed(frozenset(allowed))
         self._set_margin(margin)
-        if not pin.computeCollisions(self.model, self.data, self.broadphase, q, False):
-            return []
-        # the broadphase leaves results of unvisited pairs stale: redo the active pairs exactly
-        pin.computeCollisions(self.geometry_model, self.geometry_data, False)
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry_model,
+                                     self.geometry_data, q)
+        n = self.geometry_model.ngeoms
+        rotations = np.empty((n, 3, 3))
+        centres = np.empty((n, 3))
+        for k in range(n):
+            placement = self.geometry_data.oMg[k]
+            rotations[k] = placement.rotation
+            centres[k] = placement.translation
+        half = np.einsum("kij,kj->ki", np.abs(rotations), self._half_extents) + 0.5 * margin
+        first, second = self._pair_first, self._pair_second
+        overlap = np.all(np.abs(centres[first] - centres[second]) <= half[first] + half[second],
+                         axis=1)
+        candidates = np.flatnonzero(overlap & self._active)
+        objects = self.geometry_model.geometryObjects
         found: dict[tuple[str, str], Collision] = {}
-        for k, pair in enumerate(self.geometry_model.collisionPairs):
-            if not self.geometry_data.activeCollisionPairs[k]:
-                continue
-            result = self.geometry_data.collisionResults[k]
-            if not result.isCollision():
+        for k in candidates:
+            i, j = int(first[k]), int(second[k])
+            request = coal.CollisionRequest()
+            request.security_margin = margin
+            request.enable_contact = True
+            result = coal.CollisionResult()
+            if not coal.collide(objects[i].geometry, _transform(self.geometry_data.oMg[i]),
+                                objects[j].geometry, _transform(self.geometry_data.oMg[j]),
+                                request, result):
                 continue
             distance = min(c.penetration_depth for c in result.getContacts())
-            i, j = pair.first, pair.second
             key = (self.owner[i], self.owner[j])
             is_self = j < self.robot_geometry_count
             if key not in found or distance < found[key].distance:
@@ -229,6 +255,19 @@ class CollisionChecker:
                 )
                 best = min(best, float(value))
         return best
+
+
+def _local_half_extents(geometry: coal.CollisionGeometry) -> np.ndarray:
+    """Half extents of a primitive's bounding box in its own frame, shape (3,) [m]."""
+    if isinstance(geometry, coal.Box):
+        return np.asarray(geometry.halfSide, dtype=float)
+    if isinstance(geometry, coal.Sphere):
+        return np.full(3, geometry.radius)
+    if isinstance(geometry, coal.Capsule):
+        return np.array([geometry.radius, geometry.radius, geometry.halfLength + geometry.radius])
+    if isinstance(geometry, coal.Cylinder):
+        return np.array([geometry.radius, geometry.radius, geometry.halfLength])
+    raise TypeError(f"unsupported geometry {type(geometry).__name__}")
 
 
 def _transform(placement: pin.SE3) -> coal.Transform3s:

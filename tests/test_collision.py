@@ -133,7 +133,7 @@ def test_broadphase_agrees_with_checking_every_pair(caged_scene):
         fast = caged_scene.is_collision_free(q, stance=FEET_ON_GROUND)
         pin.updateGeometryPlacements(caged_scene.model, data, geometry_model, geometry_data, q)
         allowed = caged_scene.allowed_pairs(FEET_ON_GROUND)
-        slow = True
+        slow = set()
         for pair in geometry_model.collisionPairs:
             i, j = pair.first, pair.second
             if (checker.owner[i], checker.owner[j]) in allowed:
@@ -144,9 +144,10 @@ def test_broadphase_agrees_with_checking_every_pair(caged_scene):
             if coal.collide(a.geometry, coal.Transform3s(pose_a.rotation, pose_a.translation),
                             b.geometry, coal.Transform3s(pose_b.rotation, pose_b.translation),
                             coal.CollisionRequest(), result):
-                slow = False
-                break
-        assert fast == slow
+                slow.add((checker.owner[i], checker.owner[j]))
+        assert fast == (not slow)
+        reported = caged_scene.collisions(q, stance=FEET_ON_GROUND)
+        assert {(c.first, c.second) for c in reported} == slow
         outcomes.append(fast)
     assert True in outcomes and False in outcomes  # both kinds were exercised
 

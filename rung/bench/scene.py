@@ -79,7 +79,7 @@ def run(*, repeats: int) -> None:
         lambda: scene.is_collision_free(next(random_iter)),
         f"{free_fraction:.0%} collision-free")
     add("collision report, random poses in the cage",
-        lambda: scene.collisions(next(random_iter)), "broadphase, then every pair exactly")
+        lambda: scene.collisions(next(random_iter)), "bounding boxes, then coal on overlaps")
     q_flat = flat.standing_configuration()
     add("contacts, two feet on flat ground", lambda: flat.contacts(q_flat, feet_ground),
         f"{len(flat.contacts(q_flat, feet_ground))} contacts")
