@@ -38,7 +38,7 @@ from scenes.errors import (
 )
 from scenes.holds import Ground, Rung
 from scenes.humanoid import HumanoidParameters, humanoid_urdf
-from scenes.robot import Limb, Robot
+from scenes.robot import Limb, Robot, cylinders_to_capsules
 from scenes.robot_file import LIMBS, RobotDescription, load_robot_description
 from scenes.scene import GRAVITY, Scene
 from scenes.shapes import Shape
@@ -81,6 +81,7 @@ __all__ = [
     "WorldObject",
     "add_scene_arguments",
     "build_world",
+    "cylinders_to_capsules",
     "humanoid_urdf",
     "load_robot_description",
     "load_scene_config",

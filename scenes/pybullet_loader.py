@@ -19,7 +19,6 @@ import pybullet
 from scenes.errors import ScenesError
 from scenes.scene import Scene
 from scenes.shapes import Shape
-from scenes.urdf import cylinders_to_capsules
 
 logger = logging.getLogger(__name__)
 
@@ -92,13 +91,11 @@ def load_pybullet(scene: Scene, *, client: int | None = None, q=None) -> Pybulle
     owns = client is None
     if owns:
         client = pybullet.connect(pybullet.DIRECT)
-    text = scene.robot.description.urdf_text
-    if scene.robot.description.config.robot.cylinders_are_capsules:
-        text = cylinders_to_capsules(text)
     flags = pybullet.URDF_USE_INERTIA_FROM_FILE
     with tempfile.TemporaryDirectory(prefix="rung_urdf_") as folder:
-        path = Path(folder) / f"{scene.robot.description.name}.urdf"
-        path.write_text(text)
+        path = scene.robot.write_urdf(
+            Path(folder) / f"{scene.robot.description.name}.urdf", capsule_tags=True
+        )
         try:
             robot = pybullet.loadURDF(str(path), flags=flags, physicsClientId=client)
         except pybullet.error as error:

@@ -65,6 +65,16 @@ class Limb:
         return np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
 
 
+def cylinders_to_capsules(geometry_model: pin.GeometryModel) -> None:
+    """Replace, in place, every cylinder of a GeometryModel by the capsule it stands for (same
+    radius and cylindrical length). Use it on any model built from a robot whose robot file
+    says ``cylinders_are_capsules`` (e.g. placo's ``robot.collision_model``)."""
+    for geometry in geometry_model.geometryObjects:
+        if isinstance(geometry.geometry, coal.Cylinder):
+            shape = geometry.geometry
+            geometry.geometry = coal.Capsule(shape.radius, 2.0 * shape.halfLength)
+
+
 def _check_inertials(urdf_text: str, source: Path) -> None:
     """Every link needs an inertial with a positive mass (PyBullet would give it 1 kg)."""
     try:
@@ -106,10 +116,7 @@ class Robot:
                 f"{description.source}: pinocchio cannot read the URDF: {error}"
             ) from error
         if description.config.robot.cylinders_are_capsules:
-            for geometry in self.collision_model.geometryObjects:
-                if isinstance(geometry.geometry, coal.Cylinder):
-                    shape = geometry.geometry
-                    geometry.geometry = coal.Capsule(shape.radius, 2.0 * shape.halfLength)
+            cylinders_to_capsules(self.collision_model)
         self.mass = float(pin.computeTotalMass(self.model))
         self.joint_names = tuple(self.model.names[2:])
         self._joint_q_index = {
@@ -140,6 +147,24 @@ class Robot:
     def load(cls, name_or_path: str | Path = "humanoid") -> Robot:
         """Load a robot from a built-in name or a robot file path."""
         return cls(load_robot_description(name_or_path))
+
+    def write_urdf(self, path: str | Path, *, capsule_tags: bool = False) -> Path:
+        """Write the robot's URDF to ``path`` (for placo or a simulator) and return it.
+
+        Args:
+            path: Output file.
+            capsule_tags: Write capsules as ``<capsule>`` (PyBullet reads them; urdfdom, and so
+                pinocchio and placo, do not). Otherwise cylinders stand for capsules and
+                :func:`cylinders_to_capsules` restores them in a loaded GeometryModel.
+        """
+        from scenes.urdf import cylinders_to_capsules as capsule_text
+
+        text = self.description.urdf_text
+        if capsule_tags and self.description.config.robot.cylinders_are_capsules:
+            text = capsule_text(text)
+        path = Path(path)
+        path.write_text(text)
+        return path
 
     # -- names -------------------------------------------------------------------------------
 

@@ -12,7 +12,12 @@ import pinocchio as pin
 from scenes.collision import Collision, CollisionChecker
 from scenes.config import DEFAULT_PRESET, SceneConfig, load_scene_config
 from scenes.contacts import capsule_rung_contact, pad_ground_contacts, pad_rung_contacts
-from scenes.errors import ContactExtractionError, SceneConfigError, StanceError
+from scenes.errors import (
+    ContactExtractionError,
+    RobotFileError,
+    SceneConfigError,
+    StanceError,
+)
 from scenes.holds import Ground, Rung
 from scenes.robot import Robot
 from scenes.robot_file import LIMBS, load_robot_description, resolve_robot_file
@@ -46,7 +51,7 @@ class Scene:
             robot_path = resolve_robot_file(
                 config.robot.file, relative_to=source.parent if source else None
             )
-        except Exception as error:
+        except RobotFileError as error:
             raise SceneConfigError(
                 f"{label}: robot.file = {config.robot.file!r}: {error}"
             ) from error

@@ -369,3 +369,17 @@ def _chain_without_geometry(model, joints_with_geometry, a, b) -> bool:
         if joint == parent:
             return True
     return False
+
+
+def test_written_urdf_round_trips_through_pinocchio_with_capsules(tmp_path, humanoid):
+    from scenes import cylinders_to_capsules
+
+    path = humanoid.write_urdf(tmp_path / "humanoid.urdf")
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    geometry = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION)
+    cylinders_to_capsules(geometry)
+    ours = [(g.name, Shape.from_coal(g.geometry)) for g in humanoid.collision_model.geometryObjects]
+    theirs = [(g.name, Shape.from_coal(g.geometry)) for g in geometry.geometryObjects]
+    assert ours == theirs
+    tagged = humanoid.write_urdf(tmp_path / "pybullet.urdf", capsule_tags=True).read_text()
+    assert "<capsule" in tagged and "<cylinder" not in tagged

@@ -183,3 +183,11 @@ def test_cli_scene_show_json(capsys):
     assert "flat_ground" in capsys.readouterr().out
     assert main(["scene", "show", "ladder_caged", "--set", "ladder.rung_spacing=-1"]) == 2
     assert "ladder.rung_spacing = -1" in capsys.readouterr().err
+
+
+def test_bench_scene_prints_its_table(capsys):
+    from rung.cli import main
+
+    assert main(["bench", "scene", "--repeats", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "full check, feet on rung 3" in out and "contacts, two feet on flat ground" in out
