@@ -190,4 +190,4 @@ def test_bench_scene_prints_its_table(capsys):
 
     assert main(["bench", "scene", "--repeats", "3"]) == 0
     out = capsys.readouterr().out
-    assert "full check, feet on rung 3" in out and "contacts, two feet on flat ground" in out
+    assert "rung bench scene" in out and "slowest full check" in out and "us target" in out
