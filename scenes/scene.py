@@ -6,6 +6,7 @@ import math
 from collections.abc import Iterable
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -59,6 +60,13 @@ class Scene:
         self.world: World = build_world(config, source=label)
         self.collision = CollisionChecker(self.robot, self.world)
         self.data = self.robot.model.createData()
+        self._robot_gdata = pin.GeometryData(self.robot.collision_model)
+        self._allowed_cache: dict = {}
+        # per link: its capsules (and cylinders), the phalanges' contact shapes
+        self._capsules: dict[str, list[int]] = {}
+        for index, geometry in enumerate(self.robot.collision_model.geometryObjects):
+            if isinstance(geometry.geometry, (coal.Capsule, coal.Cylinder)):
+                self._capsules.setdefault(self.robot.geometry_link(index), []).append(index)
         weight = self.robot.mass * GRAVITY
         self._foot_limit = config.limits.foot_weight_factor * weight
         self._palm_limit = config.limits.palm_weight_factor * weight
@@ -183,6 +191,10 @@ class Scene:
     ) -> frozenset[tuple[str, str]]:
         """(robot link, world object) pairs that may touch: each limb's contact links with the
         world object of its hold in ``stance``, plus the explicit ``allow`` pairs."""
+        allow = tuple((str(link), str(item)) for link, item in allow)
+        key = (stance, allow)
+        if key in self._allowed_cache:
+            return self._allowed_cache[key]
         pairs = set()
         for link, item in allow:
             self.collision.geometries_of(link)
@@ -193,9 +205,12 @@ class Scene:
                 target = self.hold(hold)
                 name = "ground" if isinstance(target, Ground) else target.name
                 for link in self.robot.limbs[limb].contact_links:
-                    if any(owner == link for owner in self.collision.owner):
+                    if link in self.collision.owner:
                         pairs.add((link, name))
-        return frozenset(pairs)
+        result = frozenset(pairs)
+        if len(self._allowed_cache) < 256:
+            self._allowed_cache[key] = result
+        return result
 
     def is_collision_free(
         self,
@@ -258,7 +273,7 @@ class Scene:
         self.check_stance(stance)
         pin.framesForwardKinematics(self.model, self.data, q)
         pin.updateGeometryPlacements(self.model, self.data, self.robot.collision_model,
-                                     self._robot_geometry_data(), q)
+                                     self._robot_gdata, q)
         tolerance = self.config.contacts.tolerance
         result: list[Contact] = []
         for limb_name, hold in stance.items():
@@ -283,19 +298,14 @@ class Scene:
             result.extend(found)
         return result
 
-    def _robot_geometry_data(self) -> pin.GeometryData:
-        if not hasattr(self, "_robot_gdata"):
-            self._robot_gdata = pin.GeometryData(self.robot.collision_model)
-        return self._robot_gdata
-
     def _finger_contacts(self, limb_name: str, rung: Rung, tolerance: float) -> list[Contact]:
         limb = self.robot.limbs[limb_name]
         contacts = []
-        geometry_data = self._robot_geometry_data()
+        geometry_data = self._robot_gdata
         objects = self.robot.collision_model.geometryObjects
         for finger in limb.finger_links:
             for link in finger:
-                for index in self._link_geometries(link):
+                for index in self._capsules.get(link, []):
                     geometry = objects[index].geometry
                     placement = geometry_data.oMg[index]
                     half = geometry.halfLength
@@ -308,16 +318,6 @@ class Scene:
                     if contact is not None:
                         contacts.append(contact)
         return contacts
-
-    def _link_geometries(self, link: str) -> list[int]:
-        cache = self.__dict__.setdefault("_link_geometry_cache", {})
-        if link not in cache:
-            cache[link] = [
-                i for i in range(self.robot.collision_model.ngeoms)
-                if self.robot.geometry_link(i) == link
-                and hasattr(self.robot.collision_model.geometryObjects[i].geometry, "halfLength")
-            ]
-        return cache[link]
 
     # -- summary -----------------------------------------------------------------------------
 
