@@ -212,6 +212,20 @@ class Scene:
             self._allowed_cache[key] = result
         return result
 
+    def checked_pairs(
+        self, stance: Stance | None = None, allow: Iterable[tuple[str, str]] = ()
+    ) -> list[tuple[str, str]]:
+        """The (robot link, world object or robot link) name pairs a check with this stance
+        tests, without repeats, in a fixed order (e.g. to hand an IK its collision pairs)."""
+        allowed = self.allowed_pairs(stance, allow)
+        owner = self.collision.owner
+        pairs = []
+        for i, j in self.collision.self_pairs + self.collision.world_pairs:
+            pair = (owner[i], owner[j])
+            if pair not in allowed and pair not in pairs:
+                pairs.append(pair)
+        return pairs
+
     def is_collision_free(
         self,
         q: np.ndarray,

@@ -156,3 +156,16 @@ def test_unknown_names_in_distance(caged_scene):
     q = caged_scene.standing_configuration()
     with pytest.raises(UnknownFrameError, match="'rung_99'"):
         caged_scene.distance(q, "torso", "rung_99")
+
+
+def test_checked_pairs_leave_out_the_stance_whitelist(caged_scene):
+    stance = caged_scene.parse_stance("left_hand=6,left_foot=2")
+    every = caged_scene.checked_pairs()
+    kept = caged_scene.checked_pairs(stance)
+    assert set(every) - set(kept) == set(caged_scene.allowed_pairs(stance))
+    assert ("left_palm", "rung_6") in every and ("left_palm", "rung_6") not in kept
+    assert ("left_palm", "rung_5") in kept
+    assert len(every) == len(set(every))
+    # neighbours are never checked against each other; far-apart links are
+    assert ("torso", "left_upper_arm") not in every and ("left_upper_arm", "torso") not in every
+    assert ("left_lower_leg", "right_lower_leg") in every
