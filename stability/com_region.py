@@ -22,7 +22,7 @@ from scipy.optimize import linprog
 from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import StabilityError, StabilityInputError
-from stability.lp import ForceLimitedProblem
+from stability.lp import ForceLimitedProblem, consistent, independent_rows
 from stability.polygon import ConvexPolygon, PlaneFrame
 from stability.validation import positive, vector, whole
 from stability.wrench import DEFAULT_GRAVITY, skew
@@ -73,26 +73,34 @@ class _DirectionalLP:
 
     def __init__(self, contact_set: ContactSet, mass: float, gravity: np.ndarray, axes):
         problem = ForceLimitedProblem(contact_set)
-        A, upper, lower, sense = problem.constraint_system()
-        n_force = A.shape[1]  # g_1 .. g_n, s
+        wrench_rows, rows, upper, lower, sense = problem.constraint_system()
         scale = problem.wrench_scale
-        com_columns = np.zeros((A.shape[0], 2))
-        # Contacts must apply (-m g, m g x (axes^T u)) about the reference.
-        com_columns[3:6] = -(mass * skew(gravity)[0] @ axes.T) / scale[3:, None]
-        fix_s = np.zeros((1, n_force + 2))
-        fix_s[0, n_force - 1] = 1.0  # s = 1: every limit at its physical value
-        self.A = np.vstack([np.hstack([A, com_columns]), fix_s])
-        self.upper = np.r_[upper, 1.0]
-        self.lower = np.r_[lower, 1.0]
-        self.upper[:3] = self.lower[:3] = -mass * gravity / scale[:3]
-        self.upper[3:6] = self.lower[3:6] = 0.0
-        self.sense = np.r_[sense, _EQUALITY].astype(np.int32)
+        # Contacts must apply (-m g, m g x (axes^T u)) about the reference: move the u terms
+        # to the left, so the equality reads [W | C] (g, s, u) = (-m g, 0) / scale.
+        com_columns = np.zeros((6, 2))
+        com_columns[3:] = -(mass * skew(gravity)[0] @ axes.T) / scale[3:, None]
+        equality = np.hstack([wrench_rows, com_columns])
+        target = np.r_[-mass * gravity, np.zeros(3)] / scale
+        reduction = independent_rows(equality)
+        #: False when no CoM can be held (the load is outside the contacts' wrench span).
+        self.possible = consistent(reduction, target)
+        n_eq = len(reduction)
+        fix_s = np.zeros((1, equality.shape[1]))
+        fix_s[0, wrench_rows.shape[1] - 1] = 1.0  # s = 1: every limit at its physical value
+        self.A = np.vstack(
+            [reduction @ equality, np.hstack([rows, np.zeros((len(rows), 2))]), fix_s]
+        )
+        self.upper = np.r_[reduction @ target, upper, 1.0]
+        self.lower = np.r_[reduction @ target, lower, 1.0]
+        self.sense = np.r_[np.full(n_eq, _EQUALITY), sense, _EQUALITY].astype(np.int32)
         self.n = self.A.shape[1]
         self.count = 0
 
     def support(self, direction: np.ndarray) -> np.ndarray | None:
         """The feasible u maximising ``direction . u``, or None when the stance holds no CoM."""
         self.count += 1
+        if not self.possible:
+            return None
         cost = np.zeros(self.n)
         cost[-2:] = -direction
         x, _, flag, _ = daqp.solve(None, cost, self.A, self.upper, self.lower, self.sense)

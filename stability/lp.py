@@ -36,6 +36,8 @@ logger = logging.getLogger(__name__)
 
 #: Weight of the force regularisation, relative to the strength ratio's.
 REGULARIZATION = 1e-6
+#: Relative singular value below which Newton-Euler rows count as dependent.
+RANK_TOLERANCE = 1e-10
 _INF = 1e30
 _EQUALITY = 5
 _SOLVED = (1, 2)
@@ -60,6 +62,21 @@ class Support:
     exact: bool = True
 
 
+def independent_rows(rows: np.ndarray) -> np.ndarray:
+    """An orthonormal ``T`` (r, k) such that ``T @ rows`` has full row rank ``r``."""
+    u, singular, _ = np.linalg.svd(rows, full_matrices=False)
+    if singular.size == 0 or singular[0] == 0.0:
+        return np.zeros((0, rows.shape[0]))
+    rank = int(np.sum(singular > RANK_TOLERANCE * singular[0]))
+    return u[:, :rank].T
+
+
+def consistent(reduction: np.ndarray, target: np.ndarray) -> bool:
+    """Whether ``target`` lies in the range kept by ``reduction`` (up to rounding)."""
+    residual = target - reduction.T @ (reduction @ target)
+    return float(np.linalg.norm(residual)) <= 1e-9 * max(1.0, float(np.linalg.norm(target)))
+
+
 class ForceLimitedProblem:
     """The support problem of one contact set, set up once and solved for many wrenches.
 
@@ -80,7 +97,16 @@ class ForceLimitedProblem:
         lever = contact_set.positions - contact_set.reference
         self._length_scale = max(float(np.max(np.linalg.norm(lever, axis=1))), 1e-2)
         self._n_vars = 3 * n + (1 if capped else 0)
-        self._A, self._upper, self._lower, self._sense = self._constraints(lever)
+        self._wrench_rows, rows, upper, lower, sense = self._constraints(lever)
+        # Few contacts make Newton-Euler rank-deficient (two contacts cannot resist a moment
+        # about the line through them); keep an independent set of its rows for daqp.
+        self._reduction = independent_rows(self._wrench_rows)
+        n_eq = len(self._reduction)
+        self._A = np.vstack([self._reduction @ self._wrench_rows, rows])
+        self._upper = np.r_[np.zeros(n_eq), upper]
+        self._lower = np.r_[np.zeros(n_eq), lower]
+        self._sense = np.r_[np.full(n_eq, _EQUALITY), sense].astype(np.int32)
+        self._n_eq = n_eq
         #: Divisors of the Newton-Euler rows: force [N] then moment [N m].
         self.wrench_scale = np.r_[
             np.full(3, self._force_scale), np.full(3, self._force_scale * self._length_scale)
@@ -94,7 +120,8 @@ class ForceLimitedProblem:
         self._mu_sum = float(np.sum(1.0 + contact_set.mu**2))
 
     def _constraints(self, lever: np.ndarray):
-        """Rows over ``x = (g_1 .. g_n[, s])`` with their bounds and daqp senses."""
+        """Newton-Euler rows (6, n_vars), then the other rows over ``x = (g_1 .. g_n[, s])``
+        with their bounds and daqp senses."""
         cs = self.contact_set
         n = len(cs)
         blocks = []  # (rows, upper, lower, sense)
@@ -118,7 +145,6 @@ class ForceLimitedProblem:
         )  # (n, 6, 3)
         wrench_rows = np.zeros((6, self._n_vars))
         wrench_rows[:, : 3 * n] = per_contact.transpose(1, 0, 2).reshape(6, 3 * n)
-        blocks.append((wrench_rows, 0.0, 0.0, _EQUALITY))
         # Friction pyramids: a_ij . g_i >= 0; a frictionless contact pushes along n_i only.
         rough = np.flatnonzero(cs.mu > 0.0)
         smooth = np.flatnonzero(cs.mu == 0.0)
@@ -147,24 +173,33 @@ class ForceLimitedProblem:
         upper = np.repeat([block[1] for block in blocks], sizes)
         lower = np.repeat([block[2] for block in blocks], sizes)
         sense = np.repeat([block[3] for block in blocks], sizes).astype(np.int32)
-        return rows, upper, lower, sense
+        return wrench_rows, rows, upper, lower, sense
 
-    def _bounds(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Constraint bounds with the Newton-Euler rows set to ``wrench`` (scaled)."""
+    def _bounds(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Constraint bounds with the Newton-Euler rows set to ``wrench`` (scaled); None when
+        ``wrench`` lies outside what the contacts can produce at all."""
         target = np.asarray(wrench, dtype=float) / self.wrench_scale
+        if not consistent(self._reduction, target):
+            return None
         upper = self._upper.copy()
         lower = self._lower.copy()
-        upper[:6] = target
-        lower[:6] = target
+        upper[: self._n_eq] = lower[: self._n_eq] = self._reduction @ target
         return upper, lower
 
-    def constraint_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(A, upper, lower, sense)`` in daqp's form, over ``x = (g_1 .. g_n[, s])``.
+    def constraint_system(self):
+        """``(wrench_rows, rows, upper, lower, sense)`` over ``x = (g_1 .. g_n[, s])``.
 
-        The first 6 rows are Newton-Euler (divided by :attr:`wrench_scale`, bounds to be set
-        per wrench); ``sense`` is 5 for equalities, 0 for inequalities. Returns copies.
+        ``wrench_rows`` (6, n_vars) are Newton-Euler, to equal the wrench divided by
+        :attr:`wrench_scale`; the other ``rows`` hold ``lower <= rows x <= upper`` in daqp's
+        form (``sense`` 5 for equalities, 0 for inequalities). Returns copies.
         """
-        return self._A.copy(), self._upper.copy(), self._lower.copy(), self._sense.copy()
+        return (
+            self._wrench_rows.copy(),
+            self._A[self._n_eq :].copy(),
+            self._upper[self._n_eq :].copy(),
+            self._lower[self._n_eq :].copy(),
+            self._sense[self._n_eq :].copy(),
+        )
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Contact forces [N], shape (n, 3), from a solution vector ``x``."""
@@ -180,7 +215,10 @@ class ForceLimitedProblem:
         ``wrench`` is what the contacts must apply (``-w_d``), with moments about the contact
         set's reference point.
         """
-        upper, lower = self._bounds(wrench)
+        bounds = self._bounds(wrench)
+        if bounds is None:
+            return Support(float("inf"), None)
+        upper, lower = bounds
         x, _, flag, _ = daqp.solve(self._H, self._f, self._A, upper, lower, self._sense)
         if flag == _INFEASIBLE:
             return Support(float("inf"), None)
@@ -197,7 +235,10 @@ class ForceLimitedProblem:
 
     def solve_exact(self, wrench: np.ndarray) -> Support:
         """The same problem as an LP, solved by HiGHS through scipy: exact, ~100x slower."""
-        upper, lower = self._bounds(wrench)
+        bounds = self._bounds(wrench)
+        if bounds is None:
+            return Support(float("inf"), None)
+        upper, lower = bounds
         cost = np.zeros(self._n_vars)
         if self.capped:
             cost[-1] = 1.0

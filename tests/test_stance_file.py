@@ -1,0 +1,75 @@
+import json
+from pathlib import Path
+
+import pytest
+
+from stability import evaluate
+from stability.stance_file import StanceFileError, load_stance_file, parse_stance
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ladder_four_point.json"
+
+
+def example_data():
+    return json.loads(EXAMPLE.read_text())
+
+
+def test_example_loads_and_matches_direct_evaluation():
+    stance = load_stance_file(EXAMPLE)
+    data = example_data()
+    assert len(stance.contacts) == len(data["contacts"])
+    direct = evaluate(
+        stance.contacts, data["com"], data["mass"], effector_limits=data["effector_limits"]
+    )
+    assert stance.evaluate("lp").strength_ratio == pytest.approx(direct.strength_ratio)
+    assert 0.0 < direct.strength_ratio < 1.0
+
+
+def mutate(change):
+    data = example_data()
+    change(data)
+    return data
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d.pop("mass"), "missing required field 'mass'"),
+        (lambda d: d.update(mass="heavy"), "mass must be a number"),
+        (lambda d: d.update(com=[0, 0]), r"com must have shape \(3,\)"),
+        (lambda d: d.update(contacts=[]), "contacts must be a non-empty list"),
+        (
+            lambda d: d["contacts"][2].update(normal=[0, 0, 0]),
+            r"contacts\[2\]: Contact.normal must be a non-zero vector",
+        ),
+        (lambda d: d["contacts"][1].pop("mu"), r"contacts\[1\] is missing mu"),
+        (lambda d: d["contacts"][0].update(force=3), r"contacts\[0\] has unknown field"),
+        (lambda d: d.update(efector_limits={}), "did you mean 'effector_limits'"),
+        (lambda d: d.update(effector_limits=[1]), "effector_limits must be an object"),
+        (
+            lambda d: d.update(effector_limits={"left_hand": 0}),
+            r"effector_limits\['left_hand'\] must be > 0",
+        ),
+        (lambda d: d.update(edges=2), "edges"),
+    ],
+)
+def test_malformed_fields_are_named(change, message):
+    with pytest.raises(StanceFileError, match=message):
+        parse_stance(mutate(change), source="stance.json")
+
+
+def test_extra_fields_of_a_pose_candidate_are_ignored():
+    data = mutate(lambda d: d.update(q=[0.0] * 5, joint_names=["a"] * 5, rank=1))
+    assert len(parse_stance(data).contacts) == len(data["contacts"])
+
+
+def test_unreadable_files(tmp_path):
+    with pytest.raises(StanceFileError, match="cannot read the file"):
+        load_stance_file(tmp_path / "missing.json")
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"mass": 48,\n "com": [0, 0, }')
+    with pytest.raises(StanceFileError, match="not valid JSON at line 2"):
+        load_stance_file(broken)
+    listed = tmp_path / "list.json"
+    listed.write_text("[1, 2]")
+    with pytest.raises(StanceFileError, match="top level must be an object, got a list"):
+        load_stance_file(listed)
