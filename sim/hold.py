@@ -1,0 +1,267 @@
+"""Hold a pose in PyBullet and report whether the robot stays put, and why not.
+
+The robot starts pinned in the pose; the joint servos (torque-limited, fingers at the scene's
+finger torque) take up the pose and the holding hands' fingers close on their rungs; then the
+pin is released and only the contacts hold the robot. Each sample converts the engine's
+contact points into ``stability.Contact`` and evaluates them online with ``lp``, so the
+strength ratio can be read against what the physics does.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenes import GRAVITY, Ground, Scene, Stance
+from sim.engine_contacts import effector_limits, to_contacts
+from sim.physics import Simulation
+from sim.settings import SimSettings
+from stability import StabilityInputError, evaluate
+
+logger = logging.getLogger(__name__)
+
+#: A holding limb is "lost" after this long without touching its hold [s].
+LOST_AFTER = 0.1
+#: A limb whose pad moved this far from where it started has slipped [m].
+SLIP_DISTANCE = 0.02
+
+
+@dataclass(frozen=True)
+class HoldSample:
+    """One sample of a hold run.
+
+    Attributes:
+        time: Time since the start (pinned phase included) [s].
+        drift: Base displacement from the start pose [m].
+        strength_ratio: ``lp`` strength ratio of the engine's contacts at this instant [-].
+        touching: Limbs of the stance in contact with their hold.
+        normal_force: Engine normal force per limb (body contacts included) [N].
+        contact_points: Number of engine contact points with the world.
+    """
+
+    time: float
+    drift: float
+    strength_ratio: float
+    touching: tuple[str, ...]
+    normal_force: dict[str, float]
+    contact_points: int
+
+
+@dataclass(frozen=True)
+class HoldResult:
+    """What happened to a held pose.
+
+    Attributes:
+        held: True when the base ended within ``drift_limit`` of its start and no hold was lost.
+        reason: One sentence a person can act on.
+        fell_at: Time the base passed ``drift_limit`` [s] (None if it never did).
+        lost_holds: Limbs that lost their hold, with the time it happened [s].
+        slipped: Limbs whose pad moved more than 2 cm, with the distance [m].
+        final_drift: Base displacement at the end [m].
+        samples: The time series.
+        settings: The physics settings used.
+        finger_torque: Finger joint torque limit used [N m].
+    """
+
+    held: bool
+    reason: str
+    fell_at: float | None
+    lost_holds: dict[str, float]
+    slipped: dict[str, float]
+    final_drift: float
+    samples: tuple[HoldSample, ...]
+    settings: SimSettings
+    finger_torque: float
+
+    def to_dict(self) -> dict:
+        return {
+            "held": self.held,
+            "reason": self.reason,
+            "fell_at": self.fell_at,
+            "lost_holds": self.lost_holds,
+            "slipped": self.slipped,
+            "final_drift": self.final_drift,
+            "finger_torque": self.finger_torque,
+            "settings": self.settings.to_dict(),
+            "samples": [
+                {
+                    "time": s.time,
+                    "drift": s.drift,
+                    "strength_ratio": s.strength_ratio
+                    if math.isfinite(s.strength_ratio)
+                    else "inf",
+                    "touching": list(s.touching),
+                    "normal_force": s.normal_force,
+                    "contact_points": s.contact_points,
+                }
+                for s in self.samples
+            ],
+        }
+
+
+def _hold_objects(scene: Scene, stance: Stance) -> dict[str, str]:
+    objects = {}
+    for limb, hold in stance.items():
+        target = scene.hold(hold)
+        objects[limb] = "ground" if isinstance(target, Ground) else target.name
+    return objects
+
+
+def online_strength_ratio(scene: Scene, simulation: Simulation, points) -> float:
+    """``lp`` strength ratio of the engine's contact points at the simulated CoM."""
+    contacts = to_contacts(scene, points)
+    if not contacts:
+        return float("inf")
+    try:
+        verdict = evaluate(
+            contacts,
+            simulation.center_of_mass(),
+            scene.robot.mass,
+            effector_limits=effector_limits(scene, contacts),
+            gravity=(0.0, 0.0, -GRAVITY),
+        )
+    except StabilityInputError as error:  # e.g. coincident engine points
+        logger.debug("online evaluation skipped: %s", error)
+        return float("nan")
+    return verdict.strength_ratio
+
+
+def hold_pose(
+    scene: Scene,
+    q: np.ndarray,
+    stance: Stance,
+    *,
+    settings: SimSettings | None = None,
+    client: int | None = None,
+    gui: bool = False,
+    finger_torque: float | None = None,
+    evaluate_online: bool = True,
+) -> HoldResult:
+    """Simulate holding ``q`` with the limbs of ``stance`` on their holds.
+
+    Args:
+        scene: The scene.
+        q: The pose, shape (nq,).
+        stance: Which limb holds what (hands on rungs close their fingers first).
+        settings: Physics settings (defaults: 1 ms steps, 0.3 s pinned, 2 s held).
+        client: PyBullet client id; None connects (and closes) a DIRECT client.
+        gui: Watch in a PyBullet GUI window (with ``client`` None).
+        finger_torque: Finger joint torque limit [N m]; default the robot file's.
+        evaluate_online: Evaluate the engine contacts with ``lp`` at every sample.
+    """
+    settings = SimSettings() if settings is None else settings
+    scene.check_stance(stance)
+    holds = _hold_objects(scene, stance)
+    hands = tuple(
+        limb for limb in holds if scene.robot.limbs[limb].is_hand and holds[limb] != "ground"
+    )
+    torque = (
+        scene.robot.limbs["left_hand"].finger_torque
+        if finger_torque is None
+        else float(finger_torque)
+    )
+    simulation = Simulation(
+        scene,
+        q,
+        settings=settings,
+        client=client,
+        gui=gui,
+        finger_torque=torque,
+        closing_limbs=hands,
+    )
+    try:
+        return _run(scene, simulation, stance, holds, settings, torque, evaluate_online)
+    finally:
+        simulation.close()
+
+
+def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) -> HoldResult:
+    start = simulation.base_pose()[:3, 3].copy()
+    pads = {limb: scene.robot.limbs[limb].pad_frame for limb in holds}
+    pad_start = {
+        limb: scene.frame_pose(simulation.q0, frame)[:3, 3] for limb, frame in pads.items()
+    }
+    samples = []
+    away_since: dict[str, float] = {}
+    lost: dict[str, float] = {}
+    fell_at = None
+    total = settings.pin_time + settings.hold_time
+    while simulation.time < total - 1e-12:
+        if simulation.pinned and simulation.time >= settings.pin_time - 1e-12:
+            simulation.release()
+        simulation.step(settings.sample_every)
+        points = simulation.contacts()
+        drift = float(np.linalg.norm(simulation.base_pose()[:3, 3] - start))
+        touching = tuple(
+            sorted(
+                {
+                    limb
+                    for limb, name in holds.items()
+                    for p in points
+                    if p.world_object == name and p.link in scene.robot.limbs[limb].contact_links
+                }
+            )
+        )
+        forces: dict[str, float] = {}
+        for limb in holds:
+            links = scene.robot.limbs[limb].contact_links
+            forces[limb] = float(sum(p.normal_force for p in points if p.link in links))
+        ratio = online_strength_ratio(scene, simulation, points) if evaluate_online else math.nan
+        samples.append(HoldSample(simulation.time, drift, ratio, touching, forces, len(points)))
+        if not simulation.pinned:
+            for limb in holds:
+                if limb in touching:
+                    away_since.pop(limb, None)
+                else:
+                    away_since.setdefault(limb, simulation.time)
+                    if simulation.time - away_since[limb] >= LOST_AFTER and limb not in lost:
+                        lost[limb] = round(away_since[limb], 4)
+            if fell_at is None and drift > settings.drift_limit:
+                fell_at = simulation.time
+            if drift > settings.fall_limit:
+                break
+    final_pose = {limb: _pad_position(scene, simulation, pads[limb]) for limb in holds}
+    slipped = {limb: float(np.linalg.norm(final_pose[limb] - pad_start[limb])) for limb in holds}
+    slipped = {limb: round(d, 4) for limb, d in slipped.items() if d > SLIP_DISTANCE}
+    final_drift = samples[-1].drift if samples else 0.0
+    held = final_drift <= settings.drift_limit and not lost
+    reason = _reason(held, final_drift, fell_at, lost, slipped, settings)
+    logger.info("hold: %s", reason)
+    return HoldResult(
+        held, reason, fell_at, lost, slipped, final_drift, tuple(samples), settings, torque
+    )
+
+
+def _pad_position(scene: Scene, simulation: Simulation, pad_frame: str) -> np.ndarray:
+    """World position of a pad frame in the simulation: its link's PyBullet pose times the
+    link-to-pad offset from pinocchio."""
+    links = simulation.loaded.links
+    link = pad_frame
+    while link not in links:  # walk up to the nearest frame PyBullet has as a link
+        link = scene.model.frames[scene.model.frames[scene.frame_id(link)].parentFrame].name
+    q0 = simulation.q0
+    T_link_pad = np.linalg.inv(scene.frame_pose(q0, link)) @ scene.frame_pose(q0, pad_frame)
+    return (simulation.link_pose(link) @ T_link_pad)[:3, 3]
+
+
+def _reason(held, drift, fell_at, lost, slipped, settings) -> str:
+    if held:
+        note = f"; {', '.join(slipped)} slipped" if slipped else ""
+        return (
+            f"held: base within {drift * 100:.1f} cm of its start after "
+            f"{settings.hold_time:g} s{note}"
+        )
+    parts = []
+    if lost:
+        parts.append("lost hold: " + ", ".join(f"{limb} at {t:.2f} s" for limb, t in lost.items()))
+    if slipped:
+        parts.append(
+            "slipped: " + ", ".join(f"{limb} {d * 100:.1f} cm" for limb, d in slipped.items())
+        )
+    if fell_at is not None:
+        parts.append(f"base passed {settings.drift_limit * 100:.0f} cm at {fell_at:.2f} s")
+    parts.append(f"final drift {drift * 100:.1f} cm")
+    return "fell: " + "; ".join(parts)
