@@ -8,18 +8,39 @@ logs; only this package prints, draws progress bars and chooses exit codes.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import importlib
 import logging
+import os
 import sys
 
 from rung import __version__
 from rung.errors import RungError
 
 #: Subcommand modules, in the order ``rung --help`` lists them.
-COMMANDS = ("check", "bench", "scene")
+COMMANDS = ("check", "scene", "hold", "reproduce", "bench")
 
 #: Exit status for bad input (malformed files, unknown names, impossible values).
 EXIT_BAD_INPUT = 2
+
+
+def _import_quietly(module: str) -> None:
+    """Import ``module`` with file descriptor 2 silenced: pybullet's C code prints its build
+    time to stderr on import, noise in every command's output."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no real stderr (embedded interpreters): import as is
+        importlib.import_module(module)
+        return
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            importlib.import_module(module)
+            ctypes.CDLL(None).fflush(None)
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    _import_quietly("pybullet")
     parser = build_parser()
     args = parser.parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)

@@ -1,0 +1,92 @@
+"""``rung hold``: hold a pose in PyBullet and report whether the robot stays put."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from scenes import add_scene_arguments, load_scene_from_args
+from sim.hold import hold_pose
+from sim.pose_file import load_pose
+from sim.settings import SimSettings
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "hold",
+        help="simulate holding a pose in PyBullet",
+        description=(
+            "Start pinned in the pose, close the holding hands' fingers, release the base and "
+            "report held (base within 5 cm after the hold time, no hold lost) or fell, when and "
+            "why, with the online lp strength ratio of the engine's contacts."
+        ),
+    )
+    add_scene_arguments(parser)
+    parser.add_argument("--pose", required=True, help="pose JSON (as written by rung pose)")
+    parser.add_argument("--stance", default=None, help="override the pose file's stance")
+    parser.add_argument("--seconds", type=float, default=2.0, help="hold time [s] (default 2)")
+    parser.add_argument(
+        "--finger-torque",
+        type=float,
+        default=None,
+        help="finger joint torque limit [N m] (default: the robot file's)",
+    )
+    parser.add_argument("--gui", action="store_true", help="watch in a PyBullet window")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument(
+        "--plot", default=None, metavar="OUT.png", help="plot drift and strength ratio over time"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    scene = load_scene_from_args(args)
+    pose = load_pose(scene, args.pose, stance=args.stance)
+    settings = SimSettings(hold_time=args.seconds)
+    result = hold_pose(
+        scene,
+        pose.q,
+        pose.stance,
+        settings=settings,
+        gui=args.gui,
+        finger_torque=args.finger_torque,
+    )
+    if args.plot:
+        _plot(result, args.plot)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2, default=str))
+        return 0
+    ratios = [s.strength_ratio for s in result.samples if math.isfinite(s.strength_ratio)]
+    print(result.reason)
+    print(
+        f"settings: {settings.time_step * 1e3:g} ms steps, {settings.solver_iterations} solver "
+        f"iterations, friction {scene.config.friction.rungs} (rungs) / "
+        f"{scene.config.friction.ground} (ground), finger torque {result.finger_torque} N m"
+    )
+    if ratios:
+        print(
+            f"online lp strength ratio: min {min(ratios):.3f}, max {max(ratios):.3f}, "
+            f"last {ratios[-1]:.3f}"
+        )
+    return 0
+
+
+def _plot(result, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    times = [s.time for s in result.samples]
+    figure, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    top.plot(times, [s.drift * 100 for s in result.samples])
+    top.axhline(result.settings.drift_limit * 100, color="tab:red", linestyle="--")
+    top.set_ylabel("base drift [cm]")
+    bottom.plot(times, [s.strength_ratio for s in result.samples])
+    bottom.axhline(1.0, color="tab:red", linestyle="--")
+    bottom.set_ylabel("lp strength ratio")
+    bottom.set_xlabel("time [s]")
+    top.set_title(result.reason[:90])
+    figure.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(figure)
