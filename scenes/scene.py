@@ -262,13 +262,29 @@ class Scene:
 
     # -- contacts ----------------------------------------------------------------------------
 
+    def limb_force_limit(self, limb: str) -> float:
+        """Cap on a limb's total normal force [N]: feet ``limits.foot_weight_factor`` m g,
+        hands ``limits.hand_max_force`` or Eq 7's n_f tau_f / L_f."""
+        self._limb(limb)
+        return self._hand_limits.get(limb, self._foot_limit)
+
+    def point_force_limit(self, limb: str, link: str) -> float:
+        """Cap on the normal force of one contact point on ``link`` of ``limb`` [N]: a
+        phalanx tau_f / L_f, any other hand link ``limits.palm_weight_factor`` m g, a foot
+        link the foot's limit."""
+        spec = self._limb(limb)
+        if any(link in finger for finger in spec.finger_links):
+            return spec.finger_force
+        return self._palm_limit if spec.is_hand else self._foot_limit
+
+    def _limb(self, limb: str):
+        if limb not in self.robot.limbs:
+            raise StanceError(f"unknown limb {limb!r}; valid limbs: {', '.join(LIMBS)}")
+        return self.robot.limbs[limb]
+
     def effector_limits(self, stance: Stance) -> dict[str, float]:
-        """Limb -> cap on its total normal force [N] for the limbs that hold something:
-        feet ``limits.foot_weight_factor`` m g, hands ``limits.hand_max_force`` or Eq 7."""
-        limits = {}
-        for limb, _ in stance.items():
-            limits[limb] = self._hand_limits.get(limb, self._foot_limit)
-        return limits
+        """Limb -> :meth:`limb_force_limit` for the limbs that hold something in ``stance``."""
+        return {limb: self.limb_force_limit(limb) for limb, _ in stance.items()}
 
     def contacts(self, q: np.ndarray, stance: Stance) -> list[Contact]:
         """Contact points of every limb on its hold, for ``stance`` in configuration ``q``.
@@ -294,7 +310,7 @@ class Scene:
             limb = self.robot.limbs[limb_name]
             target = self.hold(hold)
             T_world_pad = self.data.oMf[self.frame_id(limb.pad_frame)].homogeneous
-            pad_cap = self._palm_limit if limb.is_hand else self._foot_limit
+            pad_cap = self.point_force_limit(limb_name, limb.pad_frame)
             if isinstance(target, Ground):
                 found = pad_ground_contacts(T_world_pad, limb.pad_size, target,
                                             tolerance=tolerance, max_force=pad_cap,
@@ -327,7 +343,7 @@ class Scene:
                     b = placement.act(np.array([0.0, 0.0, -half]))
                     contact = capsule_rung_contact(
                         a, b, geometry.radius, rung, tolerance=tolerance,
-                        max_force=limb.finger_force, effector=limb_name,
+                        max_force=self.point_force_limit(limb_name, link), effector=limb_name,
                     )
                     if contact is not None:
                         contacts.append(contact)

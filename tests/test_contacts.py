@@ -249,3 +249,17 @@ def test_bad_stances(caged_scene, text, message):
 def test_rungs_on_flat_ground_are_out_of_range(flat_scene):
     with pytest.raises(StanceError, match=r"rung 1 out of range; valid rungs: none"):
         flat_scene.parse_stance("left_foot=1")
+
+
+def test_point_and_limb_force_limits(caged_scene):
+    weight = caged_scene.robot.mass * 9.80665
+    hand = caged_scene.robot.limbs["right_hand"]
+    assert caged_scene.point_force_limit("right_hand", "right_finger2_distal") == pytest.approx(
+        1.5 / hand.finger_effective_length)
+    assert caged_scene.point_force_limit("right_hand", "right_palm") == pytest.approx(
+        0.5 * weight)
+    assert caged_scene.point_force_limit("left_foot", "left_sole") == pytest.approx(2 * weight)
+    assert caged_scene.limb_force_limit("right_hand") == pytest.approx(3 * 1.5 / 0.03824)
+    assert caged_scene.limb_force_limit("left_foot") == pytest.approx(2 * weight)
+    with pytest.raises(StanceError, match="unknown limb 'left_paw'"):
+        caged_scene.limb_force_limit("left_paw")
