@@ -1,0 +1,381 @@
+"""Stance IK: solved poses re-checked with pinocchio FK, the scene's collision checker and an
+independent force LP (scipy), plus the failure reports and input errors.
+
+Each stance is solved once per module; the tests assert many things about the same results.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import linprog
+
+from ik import (
+    IKInputError,
+    IKOptions,
+    StanceBounds,
+    StanceSolver,
+    chebyshev_centre,
+    default_candidates,
+    grasp_angle,
+    hand_pad_pose,
+    solve_stance,
+)
+from ik.targets import GraspShape
+from scenes import OnRung, Scene, StanceError
+from stability import ConvexPolygon, evaluate
+from stability.stance_file import load_stance_file
+
+FOUR_POINT = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+THREE_POINT = "left_hand=6,right_hand=6,right_foot=2"
+UNREACHABLE = "left_hand=10,right_hand=10,left_foot=2,right_foot=2"
+GRAVITY = 9.80665
+
+
+@pytest.fixture(scope="module")
+def solver(caged_scene) -> StanceSolver:
+    return StanceSolver(caged_scene)
+
+
+@pytest.fixture(scope="module")
+def four_point(caged_scene, solver):
+    stance = caged_scene.parse_stance(FOUR_POINT)
+    return solver.candidates(stance, 2)
+
+
+@pytest.fixture(scope="module")
+def three_point(caged_scene, solver):
+    stance = caged_scene.parse_stance(THREE_POINT)
+    return solver.candidates(stance, 1)
+
+
+@pytest.fixture(scope="module")
+def unreachable(caged_scene, solver):
+    stance = caged_scene.parse_stance(UNREACHABLE)
+    return solver.solve(stance)
+
+
+@pytest.fixture(scope="module")
+def weak_hands():
+    """hands capped at 5 N each: the pose is reachable but cannot be held."""
+    scene = Scene.load("ladder_caged", overrides=["limits.hand_max_force=5"])
+    return scene, solve_stance(scene, FOUR_POINT)
+
+
+# -- independent re-checks ------------------------------------------------------------------
+
+
+def _pad_frame(scene: Scene, q: np.ndarray, limb: str) -> np.ndarray:
+    model = scene.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    frame = model.getFrameId(scene.robot.limbs[limb].pad_frame)
+    return data.oMf[frame].homogeneous
+
+
+def _check_pads(scene: Scene, stance, q: np.ndarray) -> None:
+    """Every holding pad lies on its hold, from pinocchio FK and the hold's geometry alone."""
+    for limb, hold in stance.items():
+        T = _pad_frame(scene, q, limb)
+        normal, origin = T[:3, 2], T[:3, 3]
+        hx, hy = 0.5 * scene.robot.limbs[limb].pad_size
+        if not isinstance(hold, OnRung):
+            assert abs(origin[2]) <= 1e-3
+            assert math.acos(min(1.0, normal[2])) <= 0.01
+            continue
+        rung = scene.rung(hold.index)
+        # the rung axis is parallel to the pad face and one radius beneath it
+        assert abs(float(np.dot(normal, rung.axis))) <= math.sin(0.01)
+        depth = float(np.dot(origin - rung.centre, normal))
+        assert depth == pytest.approx(rung.radius, abs=1e-3)
+        # the rung's contact line crosses the pad rectangle, within the rails
+        local = T[:3, :3].T @ (rung.centre - origin)
+        direction = T[:3, :3].T @ rung.axis
+        if abs(direction[1]) > 0.9:  # line along the pad's y: check its x offset
+            assert abs(local[0] - direction[0] / direction[1] * local[1]) <= hx
+        else:
+            assert abs(local[1] - direction[1] / direction[0] * local[0]) <= hy
+        along = float(np.dot(origin - rung.centre, rung.axis))
+        assert abs(along) <= rung.half_length
+        if limb.endswith("foot"):
+            assert math.acos(min(1.0, normal[2])) <= 0.01  # sole flat
+
+
+def _force_lp_feasible(contacts, com, mass, limits) -> bool:
+    """Static equilibrium with friction pyramids and force caps, by scipy's LP on the
+    contact forces themselves (not the pyramid-edge weights stability/ uses)."""
+    n = len(contacts)
+    A_eq = np.zeros((6, 3 * n))
+    for k, contact in enumerate(contacts):
+        A_eq[:3, 3 * k:3 * k + 3] = np.eye(3)
+        r = contact.position - com
+        A_eq[3:, 3 * k:3 * k + 3] = np.array(
+            [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]
+        )
+    b_eq = np.r_[0.0, 0.0, mass * GRAVITY, 0.0, 0.0, 0.0]
+    rows, bounds = [], []
+    for k, contact in enumerate(contacts):
+        normal = contact.normal
+        t1 = np.cross(normal, [1.0, 0.0, 0.0])
+        if np.linalg.norm(t1) < 0.5:
+            t1 = np.cross(normal, [0.0, 1.0, 0.0])
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(normal, t1)
+        for tangent in (t1, -t1, t2, -t2):
+            row = np.zeros(3 * n)
+            row[3 * k:3 * k + 3] = tangent - contact.mu * normal
+            rows.append(row)
+            bounds.append(0.0)
+        row = np.zeros(3 * n)
+        row[3 * k:3 * k + 3] = -normal
+        rows.append(row)
+        bounds.append(0.0)
+        row = np.zeros(3 * n)
+        row[3 * k:3 * k + 3] = normal
+        rows.append(row)
+        bounds.append(contact.max_force)
+    for effector, cap in limits.items():
+        row = np.zeros(3 * n)
+        for k, contact in enumerate(contacts):
+            if contact.effector == effector:
+                row[3 * k:3 * k + 3] = contact.normal
+        rows.append(row)
+        bounds.append(cap)
+    result = linprog(np.zeros(3 * n), A_ub=np.array(rows), b_ub=np.array(bounds),
+                     A_eq=A_eq, b_eq=b_eq, bounds=[(None, None)] * (3 * n), method="highs")
+    return result.status == 0
+
+
+def _check_accepted(scene: Scene, solution) -> None:
+    q = solution.q
+    stance = solution.stance
+    assert solution.success, solution.reason
+    assert solution.failure is None and solution.reason == ""
+    # joint names follow the scene's model; limits hold
+    assert solution.joint_names == scene.robot.joint_names
+    lower, upper = scene.model.lowerPositionLimit[7:], scene.model.upperPositionLimit[7:]
+    assert np.all(q[7:] >= lower - 1e-9) and np.all(q[7:] <= upper + 1e-9)
+    assert np.linalg.norm(q[3:7]) == pytest.approx(1.0, abs=1e-9)
+    # pads on their holds (pinocchio FK + hold geometry) and the reported errors
+    _check_pads(scene, stance, q)
+    for error in solution.limb_errors:
+        assert error.position <= 1e-3 and error.orientation <= 0.01
+    assert {e.limb for e in solution.limb_errors} == {limb for limb, _ in stance.items()}
+    # clearance by the scene's checker, outside the stance's whitelisted pairs
+    assert scene.is_collision_free(q, stance=stance, margin=0.01)
+    assert not scene.collisions(q, stance=stance, margin=0.01)
+    assert solution.clearance >= 0.01
+    # CoM and contacts recomputed; stable by our LP and by an independent scipy LP
+    com = scene.center_of_mass(q)
+    np.testing.assert_allclose(solution.com, com, atol=1e-9)
+    contacts = scene.contacts(q, stance)
+    assert len(contacts) == len(solution.contacts)
+    assert {c.effector for c in contacts} == {limb for limb, _ in stance.items()}
+    limits = scene.effector_limits(stance)
+    verdict = evaluate(contacts, com, scene.robot.mass, method="lp", effector_limits=limits)
+    assert verdict.stable
+    assert verdict.strength_ratio == pytest.approx(solution.verdict.strength_ratio, rel=1e-6)
+    assert _force_lp_feasible(contacts, com, scene.robot.mass, limits)
+
+
+def _check_table_iii(scene: Scene, solution) -> None:
+    """Table III measures from FK: torso distance, grasp height, foot spacing, palm yaw."""
+    bounds = StanceBounds()
+    model, data = scene.model, scene.model.createData()
+    pin.framesForwardKinematics(model, data, solution.q)
+    torso = data.oMf[model.getFrameId("torso")].translation
+    distance = scene.rung(1).centre[0] - torso[0]  # the default ladder is vertical, along y
+    assert bounds.torso_distance[0] <= distance <= bounds.torso_distance[1]
+    assert solution.posture.torso_distance == pytest.approx(distance, abs=1e-9)
+    for limb, hold in solution.stance.items():
+        if not limb.endswith("hand"):
+            continue
+        wrist = data.oMf[model.getFrameId(limb)].translation  # the hand link = wrist frame
+        height = wrist[2] - scene.rung(hold.index).centre[2]
+        assert bounds.grasp_height[0] - 1e-6 <= height <= bounds.grasp_height[1]
+        normal = data.oMf[model.getFrameId(scene.robot.limbs[limb].pad_frame)].rotation[:, 2]
+        assert math.degrees(math.acos(abs(normal[1]))) >= bounds.palm_yaw_min
+    if solution.stance.left_foot and solution.stance.right_foot:
+        left = data.oMf[model.getFrameId("left_sole")].translation
+        right = data.oMf[model.getFrameId("right_sole")].translation
+        assert left[1] - right[1] == pytest.approx(bounds.foot_spacing, abs=1e-3)
+
+
+# -- accepted stances ------------------------------------------------------------------------
+
+
+def test_four_point_stance_is_accepted(caged_scene, four_point):
+    best = four_point[0]
+    _check_accepted(caged_scene, best)
+    _check_table_iii(caged_scene, best)
+    # each hand touches with its palm and its closed fingers
+    for hand in ("left_hand", "right_hand"):
+        assert sum(c.effector == hand for c in best.contacts) >= 4
+
+
+def test_candidates_are_ranked_by_score(four_point):
+    assert len(four_point) == 2
+    assert four_point[0].score >= four_point[1].score
+    assert {s.candidate.index for s in four_point} == {0, 1}
+
+
+def test_three_point_stance_is_accepted(caged_scene, three_point):
+    best = three_point[0]
+    _check_accepted(caged_scene, best)
+    _check_table_iii(caged_scene, best)
+    assert "left_foot" not in {c.effector for c in best.contacts}
+
+
+def test_fingers_stop_just_short_of_the_rung(caged_scene, four_point):
+    """coal distances (not the closer's segment-line formula) between phalanges and rung."""
+    best = four_point[0]
+    for hand in ("left_hand", "right_hand"):
+        rung = f"rung_{best.stance.hold_of(hand).index}"
+        limb = caged_scene.robot.limbs[hand]
+        gaps = [caged_scene.distance(best.q, link, rung)
+                for finger in limb.finger_links for link in finger]
+        assert min(gaps) >= -1e-6
+        assert max(gaps) <= caged_scene.config.contacts.tolerance
+        assert min(gaps) <= 2e-3
+
+
+def test_com_aims_inside_the_feasible_region(four_point):
+    best = four_point[0]
+    assert best.com_target is not None and best.com_region_radius > 0.05
+
+
+def test_candidate_json_is_a_stance_file(tmp_path, four_point):
+    best = four_point[0]
+    path = tmp_path / "candidate.json"
+    path.write_text(json.dumps(best.to_dict()))
+    stance = load_stance_file(path)
+    verdict = stance.evaluate("lp")
+    assert verdict.stable
+    assert verdict.strength_ratio == pytest.approx(best.verdict.strength_ratio, rel=1e-6)
+    data = json.loads(path.read_text())
+    assert data["joint_names"] == list(best.joint_names)
+    assert data["joints"]["left_knee"] == pytest.approx(best.q[7 + best.joint_names.index(
+        "left_knee")])
+    assert data["mass"] == pytest.approx(best.mass)
+
+
+# -- failures --------------------------------------------------------------------------------
+
+
+def test_unreachable_stance_names_the_limb(unreachable):
+    assert not unreachable.success
+    assert unreachable.failure == "unreachable"
+    first = unreachable.reason.split(";")[0]
+    assert first.startswith(("left_hand could not reach rung 10", "right_hand could not reach"))
+    worst = max(unreachable.limb_errors, key=lambda e: e.position)
+    assert worst.limb.endswith("hand") and worst.position > 0.3
+    assert f"{worst.position * 1e3:.1f} mm short" in unreachable.reason
+
+
+def test_reachable_but_unstable_stance_is_reported(weak_hands):
+    scene, solution = weak_hands
+    assert not solution.success
+    assert solution.failure == "unstable"
+    assert solution.reason.startswith("reachable but unstable: lp strength ratio")
+    for error in solution.limb_errors:
+        assert error.position <= 1e-3 and error.orientation <= 0.01
+    contacts = scene.contacts(solution.q, solution.stance)
+    limits = scene.effector_limits(solution.stance)
+    assert limits["left_hand"] == 5.0
+    assert not _force_lp_feasible(contacts, scene.center_of_mass(solution.q),
+                                  scene.robot.mass, limits)
+    assert f"{solution.strength_ratio:.3f}" in solution.reason
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("left_hnd=6,right_hand=6", "unknown limb 'left_hnd'"),
+        ("left_hand=99,right_hand=6", "rung 99 out of range; valid rungs: 1..12"),
+        ("left_hand=six", "expected a rung number"),
+        ("", "is empty"),
+    ],
+)
+def test_bad_stance_strings(caged_scene, solver, text, message):
+    with pytest.raises(StanceError, match=message):
+        solve_stance(caged_scene, text, solver=solver)
+
+
+def test_hand_on_ground_and_outside_rails(caged_scene, solver):
+    with pytest.raises(IKInputError, match="hands can only hold rungs"):
+        solver.solve(caged_scene.parse_stance("left_hand=ground,left_foot=2"))
+    with pytest.raises(IKInputError, match="outside the rails"):
+        solver.solve(caged_scene.parse_stance("left_hand=6@0.15,left_foot=2,right_foot=2"))
+
+
+def test_bad_options_name_the_field():
+    with pytest.raises(IKInputError, match=r"StanceBounds.torso_distance = \(0.5, 0.2\)"):
+        StanceBounds(torso_distance=(0.5, 0.2))
+    with pytest.raises(IKInputError, match=r"IKOptions\.dt = 0"):
+        IKOptions(dt=0)
+    with pytest.raises(IKInputError, match="candidate count = 0"):
+        default_candidates(0, IKOptions())
+
+
+# -- pieces ----------------------------------------------------------------------------------
+
+
+def test_chebyshev_centre_of_square_and_triangle():
+    square = ConvexPolygon(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]))
+    centre = chebyshev_centre(square)
+    assert centre.radius == pytest.approx(0.5)
+    assert 0.5 - 1e-9 <= centre.point[0] <= 1.5 + 1e-9 and centre.point[1] == pytest.approx(0.5)
+    a, b, c = np.array([0.0, 0.0]), np.array([4.0, 0.0]), np.array([0.0, 3.0])
+    triangle = ConvexPolygon(np.array([a, b, c]))
+    # incircle: centre = (|BC| A + |CA| B + |AB| C) / perimeter, radius = area / semiperimeter
+    la, lb, lc = np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)
+    incentre = (la * a + lb * b + lc * c) / (la + lb + lc)
+    centre = chebyshev_centre(triangle)
+    np.testing.assert_allclose(centre.point, incentre, atol=1e-7)
+    assert centre.radius == pytest.approx(6.0 / 6.0)
+    segment = chebyshev_centre(ConvexPolygon(np.array([[0.0, 0.0], [1.0, 0.0]])))
+    assert segment.radius == 0.0 and segment.point == pytest.approx([0.5, 0.0])
+
+
+def test_grasp_angle_reaches_the_height(caged_scene, solver):
+    rung = caged_scene.rung(6)
+    T_pad_hand = solver.T_pad_hand["left_hand"]
+    for height in (0.09, 0.095):
+        angle = grasp_angle(rung, solver.frame, T_pad_hand, 0.035, height)
+        pad = hand_pad_pose(rung.centre, rung, solver.frame, GraspShape(angle, 0.035))
+        hand = pad @ T_pad_hand
+        assert hand[2, 3] - rung.centre[2] == pytest.approx(height, abs=1e-9)
+        # the pad is tangent to the rung, its normal perpendicular to the axis
+        assert float(np.dot(pad[:3, 3] - rung.centre, pad[:3, 2])) == pytest.approx(rung.radius)
+    with pytest.raises(IKInputError, match=r"choose StanceBounds\.grasp_height inside"):
+        grasp_angle(rung, solver.frame, T_pad_hand, 0.035, 0.11)
+
+
+def test_capsule_distance_matches_coal():
+    """The closer's segment-to-line distance against coal on a capsule and a long cylinder."""
+    from ik.fingers import _segment_line_distance
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        a, b = rng.normal(size=3) * 0.1, rng.normal(size=3) * 0.1
+        centre = rng.normal(size=3) * 0.05
+        length = float(np.linalg.norm(b - a))
+        axis = (b - a) / length
+        z = np.array([0.0, 0.0, 1.0])
+        rotation = pin.Quaternion.FromTwoVectors(z, axis).matrix()
+        capsule = coal.Capsule(0.01, length)
+        cylinder = coal.Cylinder(0.02, 100.0)  # the line along y through ``centre``
+        line_rotation = pin.Quaternion.FromTwoVectors(z, np.array([0.0, 1.0, 0.0])).matrix()
+        expected = coal.distance(
+            capsule, coal.Transform3s(rotation, 0.5 * (a + b)),
+            cylinder, coal.Transform3s(line_rotation, centre),
+            coal.DistanceRequest(), coal.DistanceResult(),
+        )
+        value = _segment_line_distance(a, b, centre, np.array([0.0, 1.0, 0.0])) - 0.03
+        if expected > 0:
+            assert value == pytest.approx(expected, abs=1e-6)
