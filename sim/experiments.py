@@ -39,6 +39,18 @@ def _table5(scene, quick, progress):
     return run_table5(quick=quick, progress=progress)
 
 
+def _table4(scene, quick, progress):
+    from sim.table4 import run_table4
+
+    return run_table4(scene, quick=quick, progress=progress)
+
+
+def _accuracy(scene, quick, progress):
+    from sim.accuracy import run_accuracy
+
+    return run_accuracy(Scene.load("flat_ground"), scene, quick=quick, progress=progress)
+
+
 EXPERIMENTS: dict[str, Experiment] = {
     experiment.name: experiment
     for experiment in (

@@ -1,0 +1,212 @@
+"""The paper's four-point ladder experiment (section V, Tables III and IV), in PyBullet.
+
+A four-point ladder pose within Table III's bounds comes from the stance IK. Bisection finds
+the least finger torque at which PyBullet holds it, and the torque is set just above that
+(within 10 %), so the robot barely holds, as in the paper. At the force limits of that torque,
+the paper's convex hull (``hull``) has to have its foot and finger limits scaled up before it
+predicts support (the paper needed factors of 6 to 9); a faithful force-limited estimator
+(``lp``) should give a strength ratio of about 1.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+from scenes import GRAVITY, Scene
+from sim.engine_contacts import effector_limits as engine_limits
+from sim.engine_contacts import to_contacts
+from sim.hold import hold_pose
+from sim.limits import scale_limits
+from sim.physics import Simulation
+from sim.report import Progress, Report, markdown_table, no_progress
+from sim.settings import SimSettings
+from sim.tilt import _bisect
+from stability import StabilityError, TooManyVerticesError, evaluate
+
+logger = logging.getLogger(__name__)
+
+STANCE = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+#: The paper's Table IV rows: (foot scale, finger scale); None = foot limits unscaled.
+TABLE_IV_ROWS = [
+    (None, 1.0),
+    (None, 2.0),
+    (None, 3.0),
+    (None, 4.0),
+    (None, 5.0),
+    (8.0, 6.0),
+    (6.0, 7.0),
+    (4.0, 8.0),
+    (3.0, 9.0),
+]
+TABLE_IV_PAPER = [False, False, False, False, False, False, True, True, True]
+
+
+def _ratio(contacts, limits, com, mass, method):
+    try:
+        return evaluate(
+            contacts, com, mass, method=method, effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY)
+        ).strength_ratio
+    except TooManyVerticesError:
+        return math.nan
+
+
+def four_point_pose(scene: Scene, candidates: int):
+    """The best accepted IK candidate of the four-point stance."""
+    from ik import StanceSolver
+
+    stance = scene.parse_stance(STANCE)
+    solutions = StanceSolver(scene).candidates(stance, candidates)
+    accepted = [s for s in solutions if s.success]
+    if not accepted:
+        raise StabilityError(f"no accepted IK candidate for {STANCE}: {solutions[0].reason}")
+    return accepted[0]
+
+
+def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_progress) -> Report:
+    settings = SimSettings(hold_time=1.0 if quick else 2.0)
+    tolerance = 0.2 if quick else 0.05  # relative bracket on the torque
+    solution = four_point_pose(scene, 1 if quick else 4)
+    stance = solution.stance
+    q = solution.q
+    nominal = scene.robot.limbs["left_hand"].finger_torque
+    trials = []
+    expected = 2 + math.ceil(math.log2(1.0 / tolerance)) + 3
+
+    def holds(log_torque: float) -> bool:
+        torque = math.exp(log_torque)
+        result = hold_pose(
+            scene, q, stance, settings=settings, finger_torque=torque, evaluate_online=False
+        )
+        trials.append({"finger_torque": torque, "held": result.held, "reason": result.reason})
+        progress(len(trials), expected, f"table4: PyBullet at {torque:.3f} N m")
+        return result.held
+
+    # held(torque) rises with the torque; bisect on log torque, from strong to weak.
+    low, high = math.log(nominal * 4.0), math.log(nominal * 0.02)
+    strong, weak = _bisect(holds, low, high, math.log(1.0 + tolerance))
+    if strong is None:
+        raise StabilityError(
+            f"the four-point pose does not hold even at {nominal * 4:.2f} N m finger torque"
+        )
+    least = math.exp(strong)  # holds here
+    barely = None if weak is None else math.exp(weak)  # slips here
+    grip = least / nominal
+
+    contacts, limits = scale_limits(
+        scene, scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
+    )
+    with Simulation(
+        scene, q, settings=settings, finger_torque=least, closing_limbs=("left_hand", "right_hand")
+    ) as simulation:
+        simulation.step(int(settings.pin_time / settings.time_step))
+        engine = to_contacts(scene, simulation.contacts())
+    engine_scaled, engine_caps = scale_limits(
+        scene, engine, engine_limits(scene, engine), finger=grip
+    )
+    com, mass = solution.com, solution.mass
+    physical = {
+        source: {m: _ratio(c, lim, com, mass, m) for m in ("lp", "hull", "minkowski", "cone")}
+        for source, (c, lim) in {
+            "scene": (contacts, limits),
+            "engine": (engine_scaled, engine_caps),
+        }.items()
+    }
+    rows = []
+    for (foot, finger), paper in zip(TABLE_IV_ROWS, TABLE_IV_PAPER, strict=True):
+        scaled, scaled_limits = scale_limits(
+            scene, contacts, limits, finger=finger, foot=1.0 if foot is None else foot
+        )
+        rows.append(
+            {
+                "foot_scale": foot,
+                "finger_scale": finger,
+                "hull": _ratio(scaled, scaled_limits, com, mass, "hull") <= 1.0,
+                "lp": _ratio(scaled, scaled_limits, com, mass, "lp") <= 1.0,
+                "paper_hull": paper,
+            }
+        )
+
+    def hull_supports(finger: float) -> bool:
+        scaled, scaled_limits = scale_limits(scene, contacts, limits, finger=finger)
+        return _ratio(scaled, scaled_limits, com, mass, "hull") <= 1.0
+
+    first_finger = _bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
+    progress(expected, expected, "table4: estimators")
+    data = {
+        "stance": STANCE,
+        "posture": solution.posture.to_dict(),
+        "com": solution.com.tolist(),
+        "nominal_finger_torque": nominal,
+        "least_finger_torque": least,
+        "slips_at": barely,
+        "margin": None if barely is None else least / barely - 1.0,
+        "trials": trials,
+        "strength_ratio_at_physical_limits": physical,
+        "table_iv": rows,
+        "hull_first_finger_scale": first_finger,
+        "settings": settings.to_dict(),
+    }
+    return Report("table4", _markdown(data), data, {})
+
+
+def _markdown(data: dict) -> str:
+    posture = data["posture"]
+
+    def fmt(value):
+        if value is None:
+            return "-"
+        if isinstance(value, float):
+            return "inf" if math.isinf(value) else ("n/a" if math.isnan(value) else f"{value:.3f}")
+        return str(value)
+
+    ratio_rows = [
+        [source] + [fmt(r[m]) for m in ("lp", "minkowski", "hull", "cone")]
+        for source, r in data["strength_ratio_at_physical_limits"].items()
+    ]
+    iv_rows = [
+        [
+            "-" if r["foot_scale"] is None else r["foot_scale"],
+            r["finger_scale"],
+            r["paper_hull"],
+            r["hull"],
+            r["lp"],
+        ]
+        for r in data["table_iv"]
+    ]
+    slips = data["slips_at"]
+    grasps = ", ".join(f"{k} {v:.3f} m" for k, v in posture["grasp_heights"].items())
+    yaws = ", ".join(f"{k} {v:.0f} deg" for k, v in posture["palm_yaws"].items())
+    return "\n".join(
+        [
+            "# Four-point ladder stance (paper section V, Tables III and IV)",
+            "",
+            f"Stance {data['stance']}; torso {fmt(posture['torso_distance'])} m behind the ladder, "
+            f"grasp heights {grasps}, feet {fmt(posture['foot_spacing'])} m apart, "
+            f"palm yaw {yaws}.",
+            "",
+            f"PyBullet holds the pose with {data['least_finger_torque']:.3f} N m per finger joint"
+            + (
+                ""
+                if slips is None
+                else f" and loses it at {slips:.3f} N m ({100 * data['margin']:.0f} % less)"
+            )
+            + f" (the robot file's torque: {data['nominal_finger_torque']} N m). All limits below "
+            "use the holding torque, so the robot barely holds, as in the paper.",
+            "",
+            "## Strength ratio at the physical limits",
+            "",
+            markdown_table(["contacts from", "lp", "minkowski", "hull", "cone"], ratio_rows),
+            "",
+            "A faithful force-limited estimator gives about 1 here; the paper's hull needs its "
+            "limits scaled by its ratio before it predicts support.",
+            "",
+            "## Table IV: scaling the limits for the hull",
+            "",
+            markdown_table(["foot scale", "finger scale", "paper (hull)", "hull", "lp"], iv_rows),
+            "",
+            f"With feet unscaled, the hull first predicts support at a finger scale of "
+            f"{fmt(data['hull_first_finger_scale'])} (the paper: 6-9, with feet scaled too).",
+            "",
+        ]
+    )
