@@ -83,7 +83,7 @@ class IKOptions:
     torso_frame: str = "torso"
     dt: float = 0.05
     max_iterations: int = 400
-    collision_margin: float = 0.015
+    collision_margin: float = 0.02
     collision_weight: float = 100.0
     acceptance_clearance: float = 0.01
     position_tolerance: float = 1e-3

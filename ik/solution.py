@@ -12,7 +12,7 @@ from scenes import Stance
 from stability import Contact, Verdict
 
 #: Why a candidate failed (``None`` when it was accepted).
-FAILURES = ("unreachable", "collision", "joint_limits", "no_contact", "unstable", "solver")
+FAILURES = ("unreachable", "collision", "joint_limits", "posture", "no_contact", "unstable")
 
 
 @dataclass(frozen=True)

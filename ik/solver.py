@@ -62,7 +62,7 @@ CULL_EVERY = 5
 CULL_REACH = 0.25
 #: Weights of the soft tasks.
 WEIGHTS = {"foot": 1000.0, "hand": 300.0, "com": 10.0, "torso": 1.0, "torso_orientation": 1.0,
-           "posture": 0.05}
+           "torso_balance": 0.05, "posture": 0.05}
 
 
 def default_candidates(count: int, options: IKOptions) -> list[CandidateSpec]:
@@ -373,6 +373,9 @@ class StanceSolver:
                     com_task = solver.add_com_task(com_target)
                     com_task.configure("com", "soft", WEIGHTS["com"])
                     com_task.mask.set_axises("xy")
+                    # let the CoM lead: the torso keeps only a light pull to its distance
+                    torso.configure("torso_distance", "soft", WEIGHTS["torso_balance"])
+                    upright.configure("torso_orientation", "soft", WEIGHTS["torso_balance"])
                 else:
                     break
             step = float(np.max(np.abs(robot.state.q - previous)))
@@ -436,6 +439,26 @@ class StanceSolver:
             spacing = abs(float(np.dot(left.translation - right.translation, self.frame.axis)))
         return Posture(distance, heights, spacing, yaws)
 
+    def _outside_bounds(self, posture: Posture) -> list[str]:
+        """Which Table III bounds ``posture`` breaks, in words (empty when none)."""
+        bounds = self.options.bounds
+        problems = []
+        low, high = bounds.torso_distance
+        distance = posture.torso_distance
+        if distance is not None and not low - 1e-6 <= distance <= high + 1e-6:
+            problems.append(f"torso {distance:.3f} m from the ladder plane, expected "
+                            f"{low}-{high} m")
+        low, high = bounds.grasp_height
+        for limb, height in posture.grasp_heights.items():
+            if not low - 1e-6 <= height <= high + 1e-6:
+                problems.append(f"{limb} grasp point {height:.3f} m above its rung, expected "
+                                f"{low}-{high} m")
+        for limb, yaw in posture.palm_yaws.items():
+            if yaw < bounds.palm_yaw_min - 1e-6:
+                problems.append(f"{limb} palm yaw {yaw:.1f} deg from the rung axis, expected "
+                                f">= {bounds.palm_yaw_min} deg")
+        return problems
+
     def _check(self, stance, targets, q, spec, iterations, com_target, radius, elapsed):
         scene, options = self.scene, self.options
         limb_errors = []
@@ -462,6 +485,8 @@ class StanceSolver:
             verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits)
         except ContactExtractionError as error:
             contact_problem = str(error)
+        posture = self._posture(stance, q)
+        outside = self._outside_bounds(posture)
         failure, reason = None, ""
         unreached = [e for e in limb_errors if e.position > options.position_tolerance
                      or e.orientation > options.orientation_tolerance]
@@ -488,6 +513,9 @@ class StanceSolver:
             k = int(np.argmin(margins))
             reason = (f"joint {self.placo.joint_names[k]} = {joints[k]:.4f} rad is outside "
                       f"[{self.lower[k]:.3f}, {self.upper[k]:.3f}]")
+        elif outside:
+            failure = "posture"
+            reason = "outside the Table III bounds: " + "; ".join(outside)
         elif verdict is None:
             failure = "no_contact"
             reason = contact_problem
@@ -520,7 +548,7 @@ class StanceSolver:
             closest_pair=closest,
             limb_errors=tuple(limb_errors),
             joint_limit_margin=margin,
-            posture=self._posture(stance, q),
+            posture=posture,
             score=score(values),
             candidate=spec,
             iterations=iterations,

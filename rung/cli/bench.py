@@ -11,6 +11,7 @@ from rung.errors import RungError
 BENCHMARKS = {
     "stability": "rung.bench.stability",
     "scene": "rung.bench.scene",
+    "ik": "rung.bench.ik",
 }
 
 
