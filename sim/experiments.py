@@ -61,7 +61,19 @@ EXPERIMENTS: dict[str, Experiment] = {
             _tilt,
         ),
         Experiment(
+            "table4",
+            "four-point ladder pose: least finger torque, hull scaling (Table IV)",
+            "ladder_caged",
+            _table4,
+        ),
+        Experiment(
             "table5", "Minkowski sum sizes (Eq 8, Table V) and estimator timings", None, _table5
+        ),
+        Experiment(
+            "accuracy",
+            "confusion matrices of every estimator against PyBullet",
+            "ladder_caged",
+            _accuracy,
         ),
     )
 }

@@ -82,12 +82,14 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
         progress(len(trials), expected, f"table4: PyBullet at {torque:.3f} N m")
         return result.held
 
-    # held(torque) rises with the torque; bisect on log torque, from strong to weak.
-    low, high = math.log(nominal * 4.0), math.log(nominal * 0.02)
+    # held(torque) rises with the torque up to the robot file's; far above it the squeeze
+    # itself throws the hands off the rung when the pin is released, so search below it.
+    low, high = math.log(nominal), math.log(nominal * 0.02)
     strong, weak = _bisect(holds, low, high, math.log(1.0 + tolerance))
     if strong is None:
         raise StabilityError(
-            f"the four-point pose does not hold even at {nominal * 4:.2f} N m finger torque"
+            f"the four-point pose does not hold at the robot file's finger torque "
+            f"({nominal} N m): {trials[-1]['reason']}"
         )
     least = math.exp(strong)  # holds here
     barely = None if weak is None else math.exp(weak)  # slips here
