@@ -36,11 +36,11 @@ from ik.targets import (
     SIDE,
     GraspShape,
     LadderFrame,
-    _rung_point,
     foot_target,
     grasp_angle,
     hand_pad_pose,
     lateral,
+    rung_point,
 )
 from scenes import ContactExtractionError, OnRung, Scene, Stance
 from stability import com_region, evaluate
@@ -192,7 +192,7 @@ class StanceSolver:
                     f"stance {stance}: {limb} = {hold}: hands can only hold rungs"
                 )
             rung = self.scene.rung(hold.index)
-            point = _rung_point(rung, lateral(limb, hold, self.options), self.frame, limb)
+            point = rung_point(rung, lateral(limb, hold, self.options), self.frame, limb)
             angle = grasp_angle(rung, self.frame, self.T_pad_hand[limb], self.options.palm_line,
                                 spec.grasp_height)
             result[limb] = hand_pad_pose(point, rung, self.frame,
@@ -217,9 +217,6 @@ class StanceSolver:
         else:
             z = min(hands) - 0.8 * L
         origin = frame.origin - spec.torso_distance * frame.normal
-        if feet:
-            xs = [T[:3, 3] for limb, T in targets.items() if limb.endswith("foot")]
-            origin = origin + 0.0 * np.mean(xs, axis=0)
         position = np.array([origin[0], origin[1], z])
         quaternion = pin.Quaternion(rotation).coeffs()  # x, y, z, w
         values: dict[str, float] = {}
@@ -505,7 +502,7 @@ class StanceSolver:
         elif blocking:
             failure = "collision"
             reason = "; ".join(
-                f"{c.first} / {c.second} at {c.distance * 1e3:.1f} mm clearance (need "
+                f"{c.first} / {c.second} at {c.distance * 1e3:.2f} mm clearance (need "
                 f"{options.acceptance_clearance * 1e3:.0f} mm)" for c in blocking[:3]
             )
         elif violation < -1e-6:

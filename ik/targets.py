@@ -75,8 +75,14 @@ class LadderFrame:
 
 @dataclass(frozen=True)
 class GraspShape:
-    """How a hand sits on a rung. Attributes: angle [rad] of the pad normal from the rung's
-    upward radial, turned toward ``forward`` for positive values; palm_line [m]."""
+    """How a hand sits on a rung.
+
+    Attributes:
+        angle: Angle of the pad normal from the rung's upward radial [rad]; negative values
+            turn it toward the ladder's ``forward`` (the palm behind the rung, a hook).
+        palm_line: Position of the rung's contact line on the pad, from its centre toward the
+            fingertips [m].
+    """
 
     angle: float
     palm_line: float
@@ -94,7 +100,7 @@ def lateral(limb: str, hold: OnRung, options: IKOptions) -> float:
     return SIDE[limb] * 0.5 * spacing + hold.along
 
 
-def _rung_point(rung: Rung, along: float, frame: LadderFrame, limb: str) -> np.ndarray:
+def rung_point(rung: Rung, along: float, frame: LadderFrame, limb: str) -> np.ndarray:
     if abs(along) > rung.half_length:
         raise IKInputError(
             f"{limb} on {rung.name}: its pad centre would be {along:+.3f} m from the rung "
@@ -120,18 +126,18 @@ def foot_target(
         origin[2] = ground.height
         return _pose(x, y, up, origin)
     rung = scene.rung(hold.index)
-    point = _rung_point(rung, lateral(limb, hold, options), frame, limb)
+    point = rung_point(rung, lateral(limb, hold, options), frame, limb)
     origin = point + rung.radius * up - options.foot_rung_offset * x
     return _pose(x, y, up, origin)
 
 
 def hand_pad_pose(
-    rung_point: np.ndarray, rung: Rung, frame: LadderFrame, shape: GraspShape
+    point: np.ndarray, rung: Rung, frame: LadderFrame, shape: GraspShape
 ) -> np.ndarray:
-    """T_world_pad of a palm on ``rung`` at ``rung_point`` (on its axis) for ``shape``."""
+    """T_world_pad of a palm on ``rung`` at ``point`` (on its axis, shape (3,) [m]) for
+    ``shape``."""
     up = np.array([0.0, 0.0, 1.0])
-    # the rung's radial plane: (up, forward) turned by the ladder incline is not needed for
-    # a horizontal rung: radials are combinations of world up and the ladder's forward
+    # radial directions of a horizontal rung: the upward one and the one toward the ladder
     radial_up = up - np.dot(up, rung.axis) * rung.axis
     radial_up /= np.linalg.norm(radial_up)
     radial_forward = np.cross(frame.axis, radial_up)
@@ -140,7 +146,7 @@ def hand_pad_pose(
     a = shape.angle
     normal = math.cos(a) * radial_up - math.sin(a) * radial_forward  # rung -> pad
     fingers = math.sin(a) * radial_up + math.cos(a) * radial_forward
-    contact = rung_point + rung.radius * normal
+    contact = point + rung.radius * normal
     origin = contact - shape.palm_line * fingers
     y = np.cross(normal, fingers)
     return _pose(fingers, y, normal, origin)

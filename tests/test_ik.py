@@ -27,7 +27,7 @@ from ik import (
     solve_stance,
 )
 from ik.targets import GraspShape
-from scenes import OnRung, Scene, StanceError
+from scenes import ConfigurationError, OnRung, Scene, StanceError
 from stability import ConvexPolygon, evaluate
 from stability.stance_file import load_stance_file
 
@@ -379,3 +379,13 @@ def test_capsule_distance_matches_coal():
         value = _segment_line_distance(a, b, centre, np.array([0.0, 1.0, 0.0])) - 0.03
         if expected > 0:
             assert value == pytest.approx(expected, abs=1e-6)
+
+
+def test_seeded_from_a_solution_it_stays_there(caged_scene, solver, four_point):
+    best = four_point[0]
+    again = solver.solve(best.stance, seed_q=best.q, spec=best.candidate)
+    _check_accepted(caged_scene, again)
+    assert again.iterations < best.iterations
+    assert np.max(np.abs(again.q[7:] - best.q[7:])) < 0.05
+    with pytest.raises(ConfigurationError, match=r"configuration must have shape \(46,\)"):
+        solver.solve(best.stance, seed_q=best.q[:10])
