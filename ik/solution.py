@@ -80,6 +80,7 @@ class CandidateSpec:
         grasp_height: Target height of each holding hand's frame above its rung [m].
         crouch: Seed pelvis height, as a fraction of the legs' range [-].
         wrist_twist: Seed wrist yaw magnitude [rad].
+        hand_offset: Each hand moved outward along its rung from its slot [m].
     """
 
     index: int
@@ -87,11 +88,21 @@ class CandidateSpec:
     grasp_height: float
     crouch: float
     wrist_twist: float
+    hand_offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        values = (self.torso_distance, self.grasp_height, self.crouch, self.wrist_twist,
+                  self.hand_offset)
+        if not all(math.isfinite(v) for v in values):
+            raise IKInputError(f"CandidateSpec {self.index}: every value must be finite, got "
+                               f"{values}")
+        if not 0.0 <= self.crouch <= 1.0:
+            raise IKInputError(f"CandidateSpec.crouch = {self.crouch}: expected 0..1")
 
     def to_dict(self) -> dict:
         return {"index": self.index, "torso_distance": self.torso_distance,
                 "grasp_height": self.grasp_height, "crouch": self.crouch,
-                "wrist_twist": self.wrist_twist}
+                "wrist_twist": self.wrist_twist, "hand_offset": self.hand_offset}
 
 
 @dataclass(frozen=True, eq=False)

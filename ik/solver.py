@@ -67,7 +67,7 @@ WEIGHTS = {"foot": 1000.0, "hand": 300.0, "com": 10.0, "torso": 1.0, "torso_orie
 
 def default_candidates(count: int, options: IKOptions) -> list[CandidateSpec]:
     """``count`` candidate variations: torso distances and grasp heights inside the Table III
-    ranges, and different seeds (crouch, wrist twist)."""
+    ranges, hand positions along the rungs, and different seeds (crouch, wrist twist)."""
     if not isinstance(count, int) or count < 1:
         raise IKInputError(f"candidate count = {count!r}: expected an integer >= 1")
     low, high = options.bounds.torso_distance
@@ -75,7 +75,8 @@ def default_candidates(count: int, options: IKOptions) -> list[CandidateSpec]:
     torso = [0.40, 0.35, 0.45, 0.30, 0.50]
     grasp = [0.25, 0.1, 0.35, 0.2, 0.3]
     crouch = [0.2, 0.3, 0.1, 0.25, 0.15]
-    twist = [2.4, 2.0, 2.8, 2.2, 2.6]
+    twist = [2.0, 1.6, 1.2, 1.8, 1.4]
+    offset = [0.0, 0.02, -0.02, 0.03, -0.03]
     result = []
     for k in range(count):
         t = torso[k % 5] + 0.02 * (k // 5)
@@ -85,6 +86,7 @@ def default_candidates(count: int, options: IKOptions) -> list[CandidateSpec]:
             grasp_height=float(g_low + grasp[k % 5] * (g_high - g_low)),
             crouch=crouch[k % 5],
             wrist_twist=twist[k % 5],
+            hand_offset=offset[k % 5],
         ))
     return result
 
@@ -192,7 +194,8 @@ class StanceSolver:
                     f"stance {stance}: {limb} = {hold}: hands can only hold rungs"
                 )
             rung = self.scene.rung(hold.index)
-            point = rung_point(rung, lateral(limb, hold, self.options), self.frame, limb)
+            along = lateral(limb, hold, self.options, spec.hand_offset)
+            point = rung_point(rung, along, self.frame, limb)
             angle = grasp_angle(rung, self.frame, self.T_pad_hand[limb], self.options.palm_line,
                                 spec.grasp_height)
             result[limb] = hand_pad_pose(point, rung, self.frame,

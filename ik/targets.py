@@ -94,10 +94,12 @@ def _pose(x: np.ndarray, y: np.ndarray, z: np.ndarray, origin: np.ndarray) -> np
     return T
 
 
-def lateral(limb: str, hold: OnRung, options: IKOptions) -> float:
-    """Position along the rung of a limb's pad centre, from the rung centre [m]."""
-    spacing = options.hand_spacing if limb.endswith("hand") else options.bounds.foot_spacing
-    return SIDE[limb] * 0.5 * spacing + hold.along
+def lateral(limb: str, hold: OnRung, options: IKOptions, hand_offset: float = 0.0) -> float:
+    """Position along the rung of a limb's pad centre, from the rung centre [m]: the limb's
+    slot, moved outward by ``hand_offset`` [m] for a hand, plus the stance's ``@ALONG``."""
+    if limb.endswith("hand"):
+        return SIDE[limb] * (0.5 * options.hand_spacing + hand_offset) + hold.along
+    return SIDE[limb] * 0.5 * options.bounds.foot_spacing + hold.along
 
 
 def rung_point(rung: Rung, along: float, frame: LadderFrame, limb: str) -> np.ndarray:
