@@ -203,8 +203,9 @@ class StanceSolver:
         return result
 
     def seed(self, stance: Stance, targets: dict[str, np.ndarray], spec: CandidateSpec):
-        """A heuristic collision-free start: the pelvis behind the ladder at the candidate's
-        torso distance, legs crouched, holding arms raised with twisted wrists, shape (nq,)."""
+        """A heuristic start: the pelvis behind the ladder at the candidate's torso distance,
+        legs crouched, holding arms raised with twisted wrists, free arms low, shape (nq,).
+        Joint names are the built-in humanoid's; a robot without them starts from zero."""
         robot = self.scene.robot
         frame = self.frame
         rotation = _yaw_rotation(frame.forward)
@@ -235,7 +236,7 @@ class StanceSolver:
                     f"{side}_wrist_pitch": 0.6,
                 })
             else:
-                values.update({f"{side}_shoulder_pitch": -0.3, f"{side}_elbow": -0.5})
+                values.update({f"{side}_shoulder_pitch": -0.2, f"{side}_elbow": -1.8})
         values = {name: v for name, v in values.items() if name in robot.joint_names}
         return robot.configuration(values, base_position=position,
                                    base_quaternion_xyzw=quaternion)
@@ -275,6 +276,10 @@ class StanceSolver:
             q = self.scene.robot.check_configuration(seed_q).copy()
         for joint in self.finger_joints:
             q[self.scene.robot.joint_q_index(joint)] = fingers.get(joint, 0.0)
+        if not self.scene.is_collision_free(q, stance=stance):
+            # placo's collision constraint is local: it cannot pull a body back out
+            logger.warning("stance %s: the %s start is in collision; the result may stay so",
+                           stance, "given" if seed_q is not None else "heuristic")
         try:
             q, iterations, com_target, radius = self._run_placo(stance, targets, q, spec)
         except RuntimeError as error:
