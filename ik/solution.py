@@ -195,7 +195,9 @@ class StanceSolution:
 
     def to_dict(self) -> dict:
         """JSON-ready data; a superset of the ``rung check`` stance schema (``mass``,
-        ``com``, ``contacts``, ``effector_limits``), so ``rung check`` reads it as is."""
+        ``com``, ``contacts``, ``effector_limits``) and of the pose file ``rung hold --pose``
+        reads (``stance``, ``base`` as [x, y, z, qx, qy, qz, qw], ``joints`` by name, ``q``
+        with ``joint_names``)."""
         def number(value: float) -> float | str:
             return value if math.isfinite(value) else ("inf" if value > 0 else "-inf")
 
@@ -220,7 +222,7 @@ class StanceSolution:
             "candidate": self.candidate.to_dict(),
             "iterations": self.iterations,
             "solve_time": self.solve_time,
-            "base": {"position": self.q[:3].tolist(), "quaternion_xyzw": self.q[3:7].tolist()},
+            "base": self.q[:7].tolist(),
             "joints": self.joints,
             "q": self.q.tolist(),
             "joint_names": list(self.joint_names),

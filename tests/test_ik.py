@@ -28,11 +28,13 @@ from ik import (
 )
 from ik.targets import GraspShape
 from scenes import ConfigurationError, OnRung, Scene, StanceError
+from sim.pose_file import load_pose
 from stability import ConvexPolygon, evaluate
 from stability.stance_file import load_stance_file
 
 FOUR_POINT = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
 THREE_POINT = "left_hand=6,right_hand=6,right_foot=2"
+GROUND = "left_hand=3,right_hand=3,left_foot=ground,right_foot=ground"
 UNREACHABLE = "left_hand=10,right_hand=10,left_foot=2,right_foot=2"
 GRAVITY = 9.80665
 
@@ -52,6 +54,11 @@ def four_point(caged_scene, solver):
 def three_point(caged_scene, solver):
     stance = caged_scene.parse_stance(THREE_POINT)
     return solver.candidates(stance, 1)
+
+
+@pytest.fixture(scope="module")
+def from_ground(caged_scene, solver):
+    return solver.solve(caged_scene.parse_stance(GROUND))
 
 
 @pytest.fixture(scope="module")
@@ -231,6 +238,14 @@ def test_three_point_stance_is_accepted(caged_scene, three_point):
     assert "left_foot" not in {c.effector for c in best.contacts}
 
 
+def test_stance_from_the_ground_is_accepted(caged_scene, from_ground):
+    _check_accepted(caged_scene, from_ground)
+    _check_table_iii(caged_scene, from_ground)
+    feet = [c for c in from_ground.contacts if c.effector.endswith("foot")]
+    assert len(feet) == 8  # the sole corners
+    assert all(c.position[2] == 0.0 for c in feet)
+
+
 def test_fingers_stop_just_short_of_the_rung(caged_scene, four_point):
     """coal distances (not the closer's segment-line formula) between phalanges and rung."""
     best = four_point[0]
@@ -249,7 +264,7 @@ def test_com_aims_inside_the_feasible_region(four_point):
     assert best.com_target is not None and best.com_region_radius > 0.05
 
 
-def test_candidate_json_is_a_stance_file(tmp_path, four_point):
+def test_candidate_json_is_a_stance_file_and_a_pose_file(tmp_path, caged_scene, four_point):
     best = four_point[0]
     path = tmp_path / "candidate.json"
     path.write_text(json.dumps(best.to_dict()))
@@ -258,6 +273,9 @@ def test_candidate_json_is_a_stance_file(tmp_path, four_point):
     assert verdict.stable
     assert verdict.strength_ratio == pytest.approx(best.verdict.strength_ratio, rel=1e-6)
     data = json.loads(path.read_text())
+    pose = load_pose(caged_scene, path)  # what ``rung hold --pose`` reads
+    np.testing.assert_allclose(pose.q, best.q, atol=1e-12)
+    assert pose.stance == best.stance
     assert data["joint_names"] == list(best.joint_names)
     assert data["joints"]["left_knee"] == pytest.approx(best.q[7 + best.joint_names.index(
         "left_knee")])
