@@ -293,6 +293,9 @@ def test_unreachable_stance_names_the_limb(unreachable):
     worst = max(unreachable.limb_errors, key=lambda e: e.position)
     assert worst.limb.endswith("hand") and worst.position > 0.3
     assert f"{worst.position * 1e3:.1f} mm short" in unreachable.reason
+    data = json.loads(json.dumps(unreachable.to_dict(), allow_nan=False))  # strict JSON
+    assert data["failure"] == "unreachable" and data["success"] is False
+    assert unreachable.score < -8.0  # failures rank below every accepted candidate
 
 
 def test_reachable_but_unstable_stance_is_reported(weak_hands):
