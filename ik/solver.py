@@ -54,6 +54,9 @@ HARD_SWITCH = (0.01, 0.1)
 #: Largest move of a pad task's target per step [m], [rad]: placo does not limit the
 #: floating base's velocity, so far targets would throw the body through obstacles.
 TARGET_STEP = (0.03, 0.06)
+#: The reach gives up when the worst pad error has not dropped by STALL[0] [m] in
+#: STALL[1] steps.
+STALL = (1e-3, 60)
 #: Most steps of the balance phase (the CoM task) after the pads have converged.
 BALANCE_ITERATIONS = 40
 #: Steps between two culls of placo's collision pairs.
@@ -332,7 +335,8 @@ class StanceSolver:
         hard, relaxed = False, 0
         com_task = None
         com_target, radius = None, 0.0
-        settled = balance = 0
+        settled = balance = stalled = 0
+        best_reach = np.inf
         iterations = 0
         for iterations in range(1, options.max_iterations + 1):
             if iterations % CULL_EVERY == 1:
@@ -372,6 +376,14 @@ class StanceSolver:
                     task.configure(f"{limb}_pad", "hard", 1.0, 1.0)
                 hard = True
             converged = worst_p < 0.1 * options.position_tolerance
+            if com_task is None and not converged:
+                # give up on a reach that has stopped improving
+                if worst_p < best_reach - STALL[0]:
+                    best_reach, stalled = worst_p, 0
+                else:
+                    stalled += 1
+                    if stalled >= STALL[1]:
+                        break
             if (hard or relaxed) and com_task is None and converged:
                 com_target, radius = self._com_target(stance, robot.state.q)
                 if com_target is not None:
