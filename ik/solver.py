@@ -542,8 +542,18 @@ class StanceSolver:
             shown = f"{ratio:.3f}" if math.isfinite(ratio) else "inf"
             reason = (f"reachable but unstable: lp strength ratio {shown} > 1 (every force "
                       f"limit would have to grow by that factor)")
-            if com_target is None:
+            region = com_region(contacts, mass, effector_limits=limits,
+                                tolerance=options.region_tolerance)
+            if region.empty:
                 reason += "; the stance's feasible CoM region is empty at these contacts"
+            else:
+                outside = float(region.polygon.signed_distance(region.frame.project(com))[0])
+                reason += (f"; the CoM is {outside * 1e3:.0f} mm outside the feasible CoM "
+                           "region")
+                near = [c for c in close if c.distance < 2.0 * options.collision_margin]
+                if near:
+                    reason += (f"; the collision constraint holds {near[0].first} / "
+                               f"{near[0].second} at {near[0].distance * 1e3:.0f} mm")
         values = {"strength_ratio": verdict.strength_ratio if verdict else math.inf,
                   "clearance": clearance, "joint_limit_margin": margin,
                   "success": failure is None}

@@ -29,7 +29,7 @@ from ik import (
 from ik.targets import GraspShape
 from scenes import ConfigurationError, OnRung, Scene, StanceError
 from sim.pose_file import load_pose
-from stability import ConvexPolygon, evaluate
+from stability import ConvexPolygon, com_region, evaluate
 from stability.stance_file import load_stance_file
 
 FOUR_POINT = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
@@ -188,6 +188,9 @@ def _check_accepted(scene: Scene, solution) -> None:
     assert verdict.stable
     assert verdict.strength_ratio == pytest.approx(solution.verdict.strength_ratio, rel=1e-6)
     assert _force_lp_feasible(contacts, com, scene.robot.mass, limits)
+    # and inside the feasible CoM polygon built by iterative projection
+    region = com_region(contacts, scene.robot.mass, effector_limits=limits, tolerance=1e-3)
+    assert region.contains(com)[0]
 
 
 def _check_table_iii(scene: Scene, solution) -> None:
@@ -311,6 +314,7 @@ def test_reachable_but_unstable_stance_is_reported(weak_hands):
     assert not _force_lp_feasible(contacts, scene.center_of_mass(solution.q),
                                   scene.robot.mass, limits)
     assert f"{solution.strength_ratio:.3f}" in solution.reason
+    assert "feasible CoM region" in solution.reason
 
 
 @pytest.mark.parametrize(
