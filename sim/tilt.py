@@ -248,6 +248,7 @@ def _figure(scene: Scene, config: TiltConfig, data: dict):
     fall = _limit(data["physics_bracket"])
     if fall is not None:
         axis.axvline(fall, color="tab:red", linewidth=2, label="PyBullet fall")
+    axis.axhline(data["toe_x"], color="0.6", linestyle=":", label="toe edge")
     axis.set_xlabel("arm pitch theta [rad]")
     axis.set_ylabel("CoM x [m]")
     axis.set_title("Forward tilt: trials (o held, x fell) and predicted limits")
