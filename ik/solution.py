@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ik.errors import IKInputError
-from scenes import Stance
+from scenes import GRAVITY, Stance
 from stability import Contact, Verdict
 
 #: Why a candidate failed (``None`` when it was accepted).
@@ -211,6 +211,7 @@ class StanceSolution:
             "com": self.com.tolist(),
             "contacts": [contact.to_dict() for contact in self.contacts],
             "effector_limits": dict(self.effector_limits),
+            "gravity": [0.0, 0.0, -GRAVITY],
             "verdicts": {"lp": None if self.verdict is None else self.verdict.to_dict()},
             "com_target": None if self.com_target is None else list(map(float, self.com_target)),
             "com_region_radius": self.com_region_radius,

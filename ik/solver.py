@@ -42,10 +42,13 @@ from ik.targets import (
     lateral,
     rung_point,
 )
-from scenes import ContactExtractionError, OnRung, Scene, Stance
+from scenes import GRAVITY, ContactExtractionError, OnRung, Scene, Stance
 from stability import com_region, evaluate
 
 logger = logging.getLogger(__name__)
+
+#: The scene's gravity vector [m/s^2] (scenes uses standard gravity, 9.80665).
+SCENE_GRAVITY = (0.0, 0.0, -GRAVITY)
 
 #: Pairs farther apart than this are not reported by the clearance probe [m].
 CLEARANCE_PROBE = 0.2
@@ -424,7 +427,7 @@ class StanceSolver:
             return None, 0.0
         region = com_region(contacts, self.scene.robot.mass,
                             effector_limits=self.scene.effector_limits(stance),
-                            tolerance=self.options.region_tolerance)
+                            gravity=SCENE_GRAVITY, tolerance=self.options.region_tolerance)
         if region.empty:
             logger.info("stance %s holds no CoM at these contacts", stance)
             return None, 0.0
@@ -499,7 +502,8 @@ class StanceSolver:
         contacts, verdict, contact_problem = (), None, ""
         try:
             contacts = tuple(scene.contacts(q, stance))
-            verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits)
+            verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits,
+                               gravity=SCENE_GRAVITY)
         except ContactExtractionError as error:
             contact_problem = str(error)
         posture = self._posture(stance, q)
@@ -542,7 +546,7 @@ class StanceSolver:
             shown = f"{ratio:.3f}" if math.isfinite(ratio) else "inf"
             reason = (f"reachable but unstable: lp strength ratio {shown} > 1 (every force "
                       f"limit would have to grow by that factor)")
-            region = com_region(contacts, mass, effector_limits=limits,
+            region = com_region(contacts, mass, effector_limits=limits, gravity=SCENE_GRAVITY,
                                 tolerance=options.region_tolerance)
             if region.empty:
                 reason += "; the stance's feasible CoM region is empty at these contacts"

@@ -40,12 +40,13 @@ from scenes.holds import Ground, Rung
 from scenes.humanoid import HumanoidParameters, humanoid_urdf
 from scenes.robot import Limb, Robot, cylinders_to_capsules
 from scenes.robot_file import LIMBS, RobotDescription, load_robot_description
-from scenes.scene import GRAVITY, Scene
+from scenes.scene import FINGERS_SUFFIX, GRAVITY, Scene, finger_effector
 from scenes.shapes import Shape
 from scenes.stance import OnGround, OnRung, Stance
 from scenes.world import World, WorldObject, build_world
 
 __all__ = [
+    "FINGERS_SUFFIX",
     "GRAVITY",
     "LIMBS",
     "CageConfig",
@@ -82,6 +83,7 @@ __all__ = [
     "add_scene_arguments",
     "build_world",
     "cylinders_to_capsules",
+    "finger_effector",
     "humanoid_urdf",
     "load_robot_description",
     "load_scene_config",

@@ -28,6 +28,13 @@ from stability import Contact
 
 #: Standard gravity [m/s^2].
 GRAVITY = 9.80665
+#: A hand's finger contacts form an effector of their own, named ``<hand>_fingers``.
+FINGERS_SUFFIX = "_fingers"
+
+
+def finger_effector(hand: str) -> str:
+    """The effector name of a hand's finger contacts (``left_hand`` -> ``left_hand_fingers``)."""
+    return hand + FINGERS_SUFFIX
 
 
 class Scene:
@@ -262,11 +269,26 @@ class Scene:
 
     # -- contacts ----------------------------------------------------------------------------
 
-    def limb_force_limit(self, limb: str) -> float:
-        """Cap on a limb's total normal force [N]: feet ``limits.foot_weight_factor`` m g,
-        hands ``limits.hand_max_force`` or Eq 7's n_f tau_f / L_f."""
-        self._limb(limb)
-        return self._hand_limits.get(limb, self._foot_limit)
+    def effector_force_limit(self, effector: str) -> float:
+        """Cap on an effector's total normal force [N].
+
+        A foot: ``limits.foot_weight_factor`` m g. A hand is two effectors: its palm (the hand
+        resting or pushing on a hold, limited by the arm: ``limits.palm_weight_factor`` m g)
+        and its fingers, ``finger_effector(hand)`` (the grip, limited by the finger torque:
+        ``limits.hand_max_force`` or Eq 7's n_f tau_f / L_f).
+        """
+        limb = effector.removesuffix(FINGERS_SUFFIX)
+        spec = self._limb(limb)
+        if effector != limb:
+            if not spec.is_hand:
+                raise StanceError(f"effector {effector!r}: {limb} has no fingers")
+            return self._hand_limits[limb]
+        return self._palm_limit if spec.is_hand else self._foot_limit
+
+    def limb_effectors(self, limb: str) -> tuple[str, ...]:
+        """The effectors of a limb: the limb itself, and for a hand its fingers too."""
+        spec = self._limb(limb)
+        return (limb, finger_effector(limb)) if spec.is_hand else (limb,)
 
     def point_force_limit(self, limb: str, link: str) -> float:
         """Cap on the normal force of one contact point on ``link`` of ``limb`` [N]: a
@@ -283,8 +305,13 @@ class Scene:
         return self.robot.limbs[limb]
 
     def effector_limits(self, stance: Stance) -> dict[str, float]:
-        """Limb -> :meth:`limb_force_limit` for the limbs that hold something in ``stance``."""
-        return {limb: self.limb_force_limit(limb) for limb, _ in stance.items()}
+        """Effector -> :meth:`effector_force_limit` for the limbs that hold something in
+        ``stance`` (a hand contributes its palm and its fingers)."""
+        return {
+            effector: self.effector_force_limit(effector)
+            for limb, _ in stance.items()
+            for effector in self.limb_effectors(limb)
+        }
 
     def contacts(self, q: np.ndarray, stance: Stance) -> list[Contact]:
         """Contact points of every limb on its hold, for ``stance`` in configuration ``q``.
@@ -293,7 +320,9 @@ class Scene:
         the rung's line on the pad; a hand on a rung adds one point per phalanx touching it.
         Normals are the hold surface's (direction of the force on the robot). Each point
         is capped at the foot limit (feet), ``limits.palm_weight_factor`` m g (palm points)
-        or tau_f / L_f (phalanges); :meth:`effector_limits` caps each limb's total.
+        or tau_f / L_f (phalanges). Phalanx contacts belong to the effector
+        ``<hand>_fingers``, all others to their limb; :meth:`effector_limits` caps each
+        effector's total.
 
         Raises:
             ContactExtractionError: if a limb with a hold has no point within
@@ -343,7 +372,8 @@ class Scene:
                     b = placement.act(np.array([0.0, 0.0, -half]))
                     contact = capsule_rung_contact(
                         a, b, geometry.radius, rung, tolerance=tolerance,
-                        max_force=self.point_force_limit(limb_name, link), effector=limb_name,
+                        max_force=self.point_force_limit(limb_name, link),
+                        effector=finger_effector(limb_name),
                     )
                     if contact is not None:
                         contacts.append(contact)

@@ -83,7 +83,7 @@ class Trial:
 
 def _predict(scene: Scene, q, stance, grip: float) -> dict[str, float]:
     contacts, limits = scale_limits(
-        scene, scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
+        scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
     )
     ratios = {}
     for method in METHODS:

@@ -2,16 +2,17 @@
 
 Each engine point between a robot link and a world object becomes one point contact: its
 position on the world object, the normal from the object towards the robot, the scene's
-friction for that object, and the scene's per-point force limit for that link. Links that
-belong to a limb's contact links count for that limb; any other link touching the world (a
-knee on a rung) becomes an effector of its own, ``body:<link>``, capped like a foot.
+friction for that object, and the scene's per-point force limit for that link. A limb's
+contact links count for that limb (phalanges for its hand's finger effector, as in
+``Scene.contacts``); any other link touching the world (a knee on a rung) becomes an effector
+of its own, ``body:<link>``, capped like a foot.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
-from scenes import Scene
+from scenes import Scene, finger_effector
 from sim.physics import EngineContact
 from stability import Contact
 
@@ -19,36 +20,38 @@ from stability import Contact
 TOUCH_DISTANCE = 1e-3
 
 
-def limb_of_link(scene: Scene) -> dict[str, str]:
-    """Robot link -> the limb whose contact links include it."""
-    owners = {}
+def owners(scene: Scene) -> dict[str, tuple[str, str]]:
+    """Robot link -> (limb, effector) for every limb contact link: a phalanx belongs to its
+    hand's finger effector, any other link to its limb."""
+    table = {}
     for limb in scene.robot.limbs.values():
+        phalanges = {link for finger in limb.finger_links for link in finger}
         for link in limb.contact_links:
-            owners[link] = limb.name
-    return owners
+            effector = finger_effector(limb.name) if link in phalanges else limb.name
+            table[link] = (limb.name, effector)
+    return table
 
 
 def to_contacts(scene: Scene, points: Iterable[EngineContact]) -> list[Contact]:
     """Convert engine contact points to stability contacts with the scene's limits."""
-    owners = limb_of_link(scene)
+    table = owners(scene)
     friction = scene.config.friction
     contacts = []
     for point in points:
         if point.distance > TOUCH_DISTANCE:
             continue
-        limb = owners.get(point.link)
         mu = friction.ground if point.world_object == "ground" else friction.rungs
-        if limb is None:
-            effector = f"body:{point.link}"
-            cap = scene.point_force_limit("left_foot", "left_foot")
-        else:
-            effector = limb
+        if point.link in table:
+            limb, effector = table[point.link]
             cap = scene.point_force_limit(limb, point.link)
+        else:
+            effector = f"body:{point.link}"
+            cap = scene.effector_force_limit("left_foot")
         contacts.append(Contact(point.position, point.normal, mu, cap, effector))
     return contacts
 
 
 def effector_limits(scene: Scene, contacts: Iterable[Contact]) -> dict[str, float]:
-    """Per-limb caps [N] for the limbs among ``contacts`` (body contacts are uncapped)."""
-    limbs = {contact.effector for contact in contacts if not contact.effector.startswith("body:")}
-    return {limb: scene.limb_force_limit(limb) for limb in limbs}
+    """Caps [N] of the effectors among ``contacts`` (body contacts are uncapped)."""
+    effectors = {c.effector for c in contacts if not c.effector.startswith("body:")}
+    return {effector: scene.effector_force_limit(effector) for effector in effectors}

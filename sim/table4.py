@@ -96,7 +96,7 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
     grip = least / nominal
 
     contacts, limits = scale_limits(
-        scene, scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
+        scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
     )
     with Simulation(
         scene, q, settings=settings, finger_torque=least, closing_limbs=("left_hand", "right_hand")
@@ -104,7 +104,7 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
         simulation.step(int(settings.pin_time / settings.time_step))
         engine = to_contacts(scene, simulation.contacts())
     engine_scaled, engine_caps = scale_limits(
-        scene, engine, engine_limits(scene, engine), finger=grip
+        engine, engine_limits(scene, engine), finger=grip
     )
     com, mass = solution.com, solution.mass
     physical = {
@@ -117,7 +117,7 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
     rows = []
     for (foot, finger), paper in zip(TABLE_IV_ROWS, TABLE_IV_PAPER, strict=True):
         scaled, scaled_limits = scale_limits(
-            scene, contacts, limits, finger=finger, foot=1.0 if foot is None else foot
+            contacts, limits, finger=finger, foot=1.0 if foot is None else foot
         )
         rows.append(
             {
@@ -130,7 +130,7 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
         )
 
     def hull_supports(finger: float) -> bool:
-        scaled, scaled_limits = scale_limits(scene, contacts, limits, finger=finger)
+        scaled, scaled_limits = scale_limits(contacts, limits, finger=finger)
         return _ratio(scaled, scaled_limits, com, mass, "hull") <= 1.0
 
     first_finger = _bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]

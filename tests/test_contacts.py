@@ -75,15 +75,20 @@ def test_effector_limits_follow_the_paper(flat_scene, caged_scene):
         caged_scene.parse_stance("left_hand=6,right_hand=6,left_foot=2,right_foot=2"))
     assert limits["left_foot"] == pytest.approx(2.0 * weight)
     assert limits["right_foot"] == pytest.approx(2.0 * weight)
-    # Eq 7: n_f tau_f / L_f with 1.5 N m per finger: the paper's 12 kgF
-    assert limits["left_hand"] == pytest.approx(12.0 * 9.80665, rel=1e-3)
+    # Eq 7: n_f tau_f / L_f with 1.5 N m per finger: the paper's 12 kgF grip; the palm
+    # pushes with the arm, up to the paper's 0.5 m g
+    assert limits["left_hand_fingers"] == pytest.approx(12.0 * 9.80665, rel=1e-3)
+    assert limits["right_hand_fingers"] == limits["left_hand_fingers"]
+    assert limits["left_hand"] == pytest.approx(0.5 * weight)
     assert limits["right_hand"] == limits["left_hand"]
     assert flat_scene.effector_limits(FEET) == {"left_foot": limits["left_foot"],
                                                 "right_foot": limits["right_foot"]}
     custom = Scene.load("flat_ground", ["limits.hand_max_force=250.0",
                                         "limits.foot_weight_factor=1.5"])
     custom_limits = custom.effector_limits(Stance(left_hand=OnGround(), left_foot=OnGround()))
-    assert custom_limits == {"left_hand": 250.0, "left_foot": pytest.approx(1.5 * weight)}
+    assert custom_limits == {"left_hand": pytest.approx(0.5 * weight),
+                             "left_hand_fingers": 250.0,
+                             "left_foot": pytest.approx(1.5 * weight)}
 
 
 def test_a_lifted_foot_is_not_a_contact(flat_scene):
@@ -179,7 +184,8 @@ def test_hand_on_a_rung_palm_line_and_phalanges(open_scene):
     for contact in fingers:
         gaps = [np.linalg.norm(contact.position - point) for point in nearest]
         assert min(gaps) < 2e-3  # coal's witness points agree with the rung-surface points
-    assert {c.effector for c in contacts} == {"left_hand"}
+    assert {c.effector for c in contacts} == {"left_hand", "left_hand_fingers"}
+    assert {c.effector for c in fingers} == {"left_hand_fingers"}
 
 
 def test_hand_away_from_its_rung_is_an_error(open_scene):
@@ -259,7 +265,13 @@ def test_point_and_limb_force_limits(caged_scene):
     assert caged_scene.point_force_limit("right_hand", "right_palm") == pytest.approx(
         0.5 * weight)
     assert caged_scene.point_force_limit("left_foot", "left_sole") == pytest.approx(2 * weight)
-    assert caged_scene.limb_force_limit("right_hand") == pytest.approx(3 * 1.5 / 0.03824)
-    assert caged_scene.limb_force_limit("left_foot") == pytest.approx(2 * weight)
+    assert caged_scene.effector_force_limit("right_hand_fingers") == pytest.approx(
+        3 * 1.5 / 0.03824)
+    assert caged_scene.effector_force_limit("right_hand") == pytest.approx(0.5 * weight)
+    assert caged_scene.effector_force_limit("left_foot") == pytest.approx(2 * weight)
+    assert caged_scene.limb_effectors("left_hand") == ("left_hand", "left_hand_fingers")
+    assert caged_scene.limb_effectors("left_foot") == ("left_foot",)
     with pytest.raises(StanceError, match="unknown limb 'left_paw'"):
-        caged_scene.limb_force_limit("left_paw")
+        caged_scene.effector_force_limit("left_paw")
+    with pytest.raises(StanceError, match="left_foot has no fingers"):
+        caged_scene.effector_force_limit("left_foot_fingers")

@@ -32,7 +32,8 @@ def test_pose_json_and_out_file_feed_rung_check(tmp_path, capsys):
 
 
 def test_pose_reports_an_unstable_stance_with_status_1(capsys):
-    status = main(["pose", "--set", "limits.hand_max_force=5", "--stance", FOUR_POINT,
+    status = main(["pose", "--set", "limits.hand_max_force=5",
+                   "--set", "limits.palm_weight_factor=0.01", "--stance", FOUR_POINT,
                    "--candidates", "1"])
     output = capsys.readouterr().out
     assert status == 1
