@@ -7,12 +7,15 @@ qhull refuses to work in 6D; these helpers first project onto the generators' li
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from stability.errors import StabilityError
+
+logger = logging.getLogger(__name__)
 
 #: Relative tolerance for the span's rank and for facets through the origin.
 RANK_TOLERANCE = 1e-9
@@ -55,10 +58,16 @@ class SpanHull:
             return cls(basis, points, None, ends, scale)
         try:
             hull = ConvexHull(points)
-        except QhullError as error:
-            raise StabilityError(
-                f"qhull failed on {len(points)} points spanning {rank} dimensions: {error}"
-            ) from error
+        except QhullError:
+            # Nearly degenerate sets (many contacts on one rung) can defeat qhull's exact
+            # arithmetic; joggling the input by ~1e-11 relative is qhull's own remedy.
+            logger.debug("qhull failed on %d points in %dD; retrying joggled", len(points), rank)
+            try:
+                hull = ConvexHull(points, qhull_options="QJ")
+            except QhullError as error:
+                raise StabilityError(
+                    f"qhull failed on {len(points)} points spanning {rank} dimensions: {error}"
+                ) from error
         return cls(basis, points, hull.equations, hull.vertices, scale)
 
     def gauge(self, target: np.ndarray) -> float:

@@ -8,7 +8,7 @@ import json
 from rich.console import Console
 from rich.table import Table
 
-from stability import METHODS, NotApplicableError, TooManyVerticesError
+from stability import METHODS, NotApplicableError, StabilityError
 from stability.stance_file import load_stance_file
 
 
@@ -40,7 +40,9 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         try:
             results[name] = stance.evaluate(name).to_dict()
-        except (NotApplicableError, TooManyVerticesError) as error:
+        except (NotApplicableError, StabilityError) as error:
+            # With every method, one method's refusal or failure is reported, not fatal;
+            # input errors are caught when the file is read, before any method runs.
             if args.method != "all":
                 raise
             results[name] = {"method": name, "error": str(error)}
