@@ -17,6 +17,7 @@ import numpy as np
 
 from scenes import GRAVITY, Ground, Scene, Stance
 from sim.engine_contacts import effector_limits, to_contacts
+from sim.limits import scale_limits
 from sim.physics import Simulation
 from sim.settings import SimSettings
 from stability import StabilityInputError, evaluate
@@ -110,18 +111,33 @@ def _hold_objects(scene: Scene, stance: Stance) -> dict[str, str]:
     return objects
 
 
+def external_wrench(force, application: np.ndarray, com: np.ndarray) -> np.ndarray | None:
+    """(force, moment about the CoM) of a force applied at ``application``, shape (6,)
+    [N, N m]; None without a force."""
+    if force is None:
+        return None
+    force = np.asarray(force, dtype=float)
+    return np.r_[force, np.cross(np.asarray(application) - com, force)]
+
+
 def online_strength_ratio(scene: Scene, simulation: Simulation, points) -> float:
-    """``lp`` strength ratio of the engine's contact points at the simulated CoM."""
+    """``lp`` strength ratio of the engine's contact points at the simulated CoM, with the
+    grip the simulation's finger torque gives (Eq 7)."""
     contacts = to_contacts(scene, points)
     if not contacts:
         return float("inf")
+    contacts, limits = scale_limits(contacts, effector_limits(scene, contacts),
+                                    finger=simulation.grip)
+    com = simulation.center_of_mass()
     try:
         verdict = evaluate(
             contacts,
-            simulation.center_of_mass(),
+            com,
             scene.robot.mass,
-            effector_limits=effector_limits(scene, contacts),
+            effector_limits=limits,
             gravity=(0.0, 0.0, -GRAVITY),
+            external_wrench=external_wrench(simulation.external_force,
+                                            simulation.base_pose()[:3, 3], com),
         )
     except StabilityInputError as error:  # e.g. coincident engine points
         logger.debug("online evaluation skipped: %s", error)
@@ -139,6 +155,7 @@ def hold_pose(
     gui: bool = False,
     finger_torque: float | None = None,
     evaluate_online: bool = True,
+    external_force=None,
 ) -> HoldResult:
     """Simulate holding ``q`` with the limbs of ``stance`` on their holds.
 
@@ -151,6 +168,8 @@ def hold_pose(
         gui: Watch in a PyBullet GUI window (with ``client`` None).
         finger_torque: Finger joint torque limit [N m]; default the robot file's.
         evaluate_online: Evaluate the engine contacts with ``lp`` at every sample.
+        external_force: Constant force on the base link at its origin, world frame, shape
+            (3,) [N]; applied from the start (the pin carries it while pinned).
     """
     settings = SimSettings() if settings is None else settings
     scene.check_stance(stance)
@@ -171,6 +190,7 @@ def hold_pose(
         gui=gui,
         finger_torque=torque,
         closing_limbs=hands,
+        external_force=external_force,
     )
     try:
         return _run(scene, simulation, stance, holds, settings, torque, evaluate_online)

@@ -56,6 +56,8 @@ class Simulation:
         finger_torque: Torque limit of every finger joint [N m]; default the robot file's.
         closing_limbs: Hands whose fingers are driven ``settings.finger_squeeze`` beyond the
             pose, to press on their rung.
+        external_force: A constant force on the robot's base link, applied at its frame
+            origin, in the world frame, shape (3,) [N] (a carried load, a rope, wind).
     """
 
     def __init__(
@@ -68,6 +70,7 @@ class Simulation:
         gui: bool = False,
         finger_torque: float | None = None,
         closing_limbs: tuple[str, ...] = (),
+        external_force=None,
     ) -> None:
         settings = SimSettings() if settings is None else settings
         self.scene = scene
@@ -94,6 +97,16 @@ class Simulation:
             ]
             for index in self.loaded.links.values()
         }
+        self.external_force = (
+            None if external_force is None else np.asarray(external_force, dtype=float)
+        )
+        if self.external_force is not None and self.external_force.shape != (3,):
+            raise SimError(
+                f"external_force must have shape (3,) [N], got {self.external_force.shape}"
+            )
+        nominal = scene.robot.limbs["left_hand"].finger_torque
+        #: Finger torque over the robot file's: the scale on every grip limit (Eq 7) [-].
+        self.grip = 1.0 if finger_torque is None or nominal == 0 else finger_torque / nominal
         self._servo(finger_torque, closing_limbs)
         self._pin = self._pin_base()
 
@@ -155,6 +168,12 @@ class Simulation:
     def step(self, steps: int = 1) -> None:
         """Advance the physics by ``steps`` time steps."""
         for _ in range(steps):
+            if self.external_force is not None:  # PyBullet clears forces after every step
+                origin = self.base_pose()[:3, 3]
+                pybullet.applyExternalForce(
+                    self.loaded.robot, -1, self.external_force.tolist(), origin.tolist(),
+                    pybullet.WORLD_FRAME, physicsClientId=self.client,
+                )
             pybullet.stepSimulation(physicsClientId=self.client)
         self.time += steps * self.settings.time_step
 

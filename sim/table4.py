@@ -13,10 +13,12 @@ from __future__ import annotations
 import logging
 import math
 
+import numpy as np
+
 from scenes import GRAVITY, Scene
 from sim.engine_contacts import effector_limits as engine_limits
 from sim.engine_contacts import to_contacts
-from sim.hold import hold_pose
+from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.physics import Simulation
 from sim.report import Progress, Report, markdown_table, no_progress
@@ -27,6 +29,11 @@ from stability import StabilityError, TooManyVerticesError, evaluate
 logger = logging.getLogger(__name__)
 
 STANCE = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+#: Force on the pelvis, as a fraction of m g (backwards and up). This humanoid's hands hook
+#: over the rungs, so under gravity alone its four-point pose holds with almost no grip (the
+#: palms pull by their normal force); this load, like leaning out on a rope, makes the grip
+#: matter as it did for the paper's robot.
+LOAD = (-0.3, 0.0, 0.6)
 #: The paper's Table IV rows: (foot scale, finger scale); None = foot limits unscaled.
 TABLE_IV_ROWS = [
     (None, 1.0),
@@ -42,10 +49,16 @@ TABLE_IV_ROWS = [
 TABLE_IV_PAPER = [False, False, False, False, False, False, True, True, True]
 
 
-def _ratio(contacts, limits, com, mass, method):
+def _ratio(contacts, limits, com, mass, method, wrench):
     try:
         return evaluate(
-            contacts, com, mass, method=method, effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY)
+            contacts,
+            com,
+            mass,
+            method=method,
+            effector_limits=limits,
+            gravity=(0.0, 0.0, -GRAVITY),
+            external_wrench=wrench,
         ).strength_ratio
     except TooManyVerticesError:
         return math.nan
@@ -63,52 +76,75 @@ def four_point_pose(scene: Scene, candidates: int):
     return accepted[0]
 
 
-def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_progress) -> Report:
+def run_table4(
+    scene: Scene,
+    *,
+    quick: bool = False,
+    progress: Progress = no_progress,
+    load: tuple[float, float, float] = LOAD,
+) -> Report:
+    """Run the experiment; ``load`` is the force on the pelvis as a fraction of m g."""
     settings = SimSettings(hold_time=1.0 if quick else 2.0)
     tolerance = 0.2 if quick else 0.05  # relative bracket on the torque
     solution = four_point_pose(scene, 1 if quick else 4)
     stance = solution.stance
     q = solution.q
     nominal = scene.robot.limbs["left_hand"].finger_torque
+    force = np.asarray(load, dtype=float) * solution.mass * GRAVITY
+    unloaded = hold_pose(
+        scene, q, stance, settings=settings, finger_torque=0.02 * nominal, evaluate_online=False
+    )
     trials = []
     expected = 2 + math.ceil(math.log2(1.0 / tolerance)) + 3
 
-    def holds(log_torque: float) -> bool:
-        torque = math.exp(log_torque)
+    def holds(weakening: float) -> bool:
+        torque = nominal * math.exp(-weakening)
         result = hold_pose(
-            scene, q, stance, settings=settings, finger_torque=torque, evaluate_online=False
+            scene,
+            q,
+            stance,
+            settings=settings,
+            finger_torque=torque,
+            evaluate_online=False,
+            external_force=force,
         )
         trials.append({"finger_torque": torque, "held": result.held, "reason": result.reason})
         progress(len(trials), expected, f"table4: PyBullet at {torque:.3f} N m")
         return result.held
 
-    # held(torque) rises with the torque up to the robot file's; far above it the squeeze
-    # itself throws the hands off the rung when the pin is released, so search below it.
-    low, high = math.log(nominal), math.log(nominal * 0.02)
-    strong, weak = _bisect(holds, low, high, math.log(1.0 + tolerance))
+    # Holding falls off as the torque drops below the robot file's (far above it, the squeeze
+    # itself throws the hands off the rung at release), so bisect on log(nominal / torque)
+    # from 0 (the robot file's torque) to log(50) (2 % of it).
+    strong, weak = _bisect(holds, 0.0, math.log(50.0), math.log(1.0 + tolerance))
     if strong is None:
         raise StabilityError(
             f"the four-point pose does not hold at the robot file's finger torque "
             f"({nominal} N m): {trials[-1]['reason']}"
         )
-    least = math.exp(strong)  # holds here
-    barely = None if weak is None else math.exp(weak)  # slips here
+    least = nominal * math.exp(-strong)  # holds here
+    barely = None if weak is None else nominal * math.exp(-weak)  # slips here
     grip = least / nominal
 
     contacts, limits = scale_limits(
         scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
     )
     with Simulation(
-        scene, q, settings=settings, finger_torque=least, closing_limbs=("left_hand", "right_hand")
+        scene,
+        q,
+        settings=settings,
+        finger_torque=least,
+        closing_limbs=("left_hand", "right_hand"),
+        external_force=force,
     ) as simulation:
         simulation.step(int(settings.pin_time / settings.time_step))
         engine = to_contacts(scene, simulation.contacts())
-    engine_scaled, engine_caps = scale_limits(
-        engine, engine_limits(scene, engine), finger=grip
-    )
+    engine_scaled, engine_caps = scale_limits(engine, engine_limits(scene, engine), finger=grip)
     com, mass = solution.com, solution.mass
+    wrench = external_wrench(force, q[:3], com)
     physical = {
-        source: {m: _ratio(c, lim, com, mass, m) for m in ("lp", "hull", "minkowski", "cone")}
+        source: {
+            m: _ratio(c, lim, com, mass, m, wrench) for m in ("lp", "hull", "minkowski", "cone")
+        }
         for source, (c, lim) in {
             "scene": (contacts, limits),
             "engine": (engine_scaled, engine_caps),
@@ -123,20 +159,22 @@ def run_table4(scene: Scene, *, quick: bool = False, progress: Progress = no_pro
             {
                 "foot_scale": foot,
                 "finger_scale": finger,
-                "hull": _ratio(scaled, scaled_limits, com, mass, "hull") <= 1.0,
-                "lp": _ratio(scaled, scaled_limits, com, mass, "lp") <= 1.0,
+                "hull": _ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0,
+                "lp": _ratio(scaled, scaled_limits, com, mass, "lp", wrench) <= 1.0,
                 "paper_hull": paper,
             }
         )
 
     def hull_supports(finger: float) -> bool:
         scaled, scaled_limits = scale_limits(contacts, limits, finger=finger)
-        return _ratio(scaled, scaled_limits, com, mass, "hull") <= 1.0
+        return _ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0
 
     first_finger = _bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
     progress(expected, expected, "table4: estimators")
     data = {
         "stance": STANCE,
+        "load": list(load),
+        "unloaded_at_2_percent": {"held": unloaded.held, "reason": unloaded.reason},
         "posture": solution.posture.to_dict(),
         "com": solution.com.tolist(),
         "nominal_finger_torque": nominal,
@@ -187,6 +225,9 @@ def _markdown(data: dict) -> str:
             f"grasp heights {grasps}, feet {fmt(posture['foot_spacing'])} m apart, "
             f"palm yaw {yaws}.",
             "",
+            "Under gravity alone, at 2 % of the finger torque, PyBullet says: "
+            f"{data['unloaded_at_2_percent']['reason']}. "
+            f"With a load of {data['load']} m g on the pelvis (x backwards, z up), "
             f"PyBullet holds the pose with {data['least_finger_torque']:.3f} N m per finger joint"
             + (
                 ""
@@ -207,8 +248,26 @@ def _markdown(data: dict) -> str:
             "",
             markdown_table(["foot scale", "finger scale", "paper (hull)", "hull", "lp"], iv_rows),
             "",
-            f"With feet unscaled, the hull first predicts support at a finger scale of "
-            f"{fmt(data['hull_first_finger_scale'])} (the paper: 6-9, with feet scaled too).",
+            _hull_sentence(data["hull_first_finger_scale"]),
             "",
         ]
+    )
+
+
+def _hull_sentence(scale: float | None) -> str:
+    """What the hull needed, against the paper's 6-9."""
+    if scale is None:
+        return (
+            "Even with finger limits scaled by 10 (feet unscaled) the hull does not "
+            "predict support (the paper: 6-9, with feet scaled too)."
+        )
+    if scale <= 1.0 + 1e-3:
+        return (
+            "The hull predicts support already at the physical limits: here a palm "
+            "contact alone can apply the pull, so its linear combination does not bind "
+            "(the paper's hull needed its finger limits scaled by 6-9)."
+        )
+    return (
+        f"With feet unscaled, the hull first predicts support at a finger scale of "
+        f"{scale:.3f} (the paper: 6-9, with feet scaled too)."
     )

@@ -245,15 +245,21 @@ class ForceLimitedProblem:
         equality = self._sense == _EQUALITY
         has_upper = ~equality & (upper < _INF / 2)
         has_lower = ~equality & (lower > -_INF / 2)
-        result = linprog(
-            cost,
-            A_ub=np.vstack([self._A[has_upper], -self._A[has_lower]]),
-            b_ub=np.concatenate([upper[has_upper], -lower[has_lower]]),
-            A_eq=self._A[equality],
-            b_eq=upper[equality],
-            bounds=[(None, None)] * self._n_vars,
-            method="highs",
-        )
+        problem = {
+            "A_ub": np.vstack([self._A[has_upper], -self._A[has_lower]]),
+            "b_ub": np.concatenate([upper[has_upper], -lower[has_lower]]),
+            "A_eq": self._A[equality],
+            "b_eq": upper[equality],
+            "bounds": [(None, None)] * self._n_vars,
+        }
+        # HiGHS's simplex can end undecided on nearly infeasible problems (statuses other than
+        # optimal and infeasible); its interior-point method then settles them.
+        for method in ("highs", "highs-ipm"):
+            result = linprog(cost, method=method, **problem)
+            if result.status in (0, 2):
+                break
+            logger.warning("HiGHS (%s) did not decide the support LP: %s", method,
+                           result.message)
         if result.status == 2:
             return Support(float("inf"), None)
         if result.status != 0:
