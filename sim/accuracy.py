@@ -2,8 +2,9 @@
 
 Seeded random poses: flat-ground forward tilts (random lean and arm angle) and ladder stances
 from the stance IK (three- and four-point, several candidates, hence several CoMs) held with a
-random grip strength (finger torque scaled by 0.1-1.5). Each estimator predicts from the
-scene's contacts with the same scaled limits; PyBullet decides held or fell.
+random grip strength (finger torque scaled by 0.1-1.5) under a random share (0-1.3) of the
+table4 experiment's pelvis load. Each estimator predicts from the scene's contacts with the
+same scaled limits and load; PyBullet decides held or fell.
 """
 
 from __future__ import annotations
@@ -16,11 +17,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from scenes import GRAVITY, Scene
-from sim.hold import hold_pose
+from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.poses import tilt_pose
 from sim.report import Progress, Report, markdown_table, no_progress
 from sim.settings import SimSettings
+from sim.table4 import LOAD
 from stability import StabilityError, TooManyVerticesError, evaluate
 
 logger = logging.getLogger(__name__)
@@ -81,7 +83,8 @@ class Trial:
         }
 
 
-def _predict(scene: Scene, q, stance, grip: float) -> dict[str, float]:
+def _predict(scene: Scene, q, stance, grip: float, force=None) -> dict[str, float]:
+    wrench = external_wrench(force, q[:3], scene.center_of_mass(q))
     contacts, limits = scale_limits(
         scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
     )
@@ -95,6 +98,7 @@ def _predict(scene: Scene, q, stance, grip: float) -> dict[str, float]:
                 method=method,
                 effector_limits=limits,
                 gravity=(0.0, 0.0, -GRAVITY),
+                external_wrench=wrench,
             ).strength_ratio
         except TooManyVerticesError:
             ratios[method] = math.nan  # refused: counted apart
@@ -147,6 +151,8 @@ def run_accuracy(
     for index in range(config.ladder_poses):
         q, stance = poses[index % len(poses)]
         grip = float(rng.uniform(0.1, 1.5))
+        load = float(rng.uniform(0.0, 1.3))
+        force = load * np.asarray(LOAD) * ladder_scene.robot.mass * GRAVITY
         result = hold_pose(
             ladder_scene,
             q,
@@ -154,15 +160,16 @@ def run_accuracy(
             settings=settings,
             finger_torque=grip * torque,
             evaluate_online=False,
+            external_force=force,
         )
         trials.append(
             Trial(
                 "ladder",
-                str(stance),
+                f"{stance}, load {load:.2f} x table4's",
                 grip,
                 result.held,
                 result.reason,
-                _predict(ladder_scene, q, stance, grip),
+                _predict(ladder_scene, q, stance, grip, force),
             )
         )
         progress(len(trials), total, "accuracy: ladder trials")
