@@ -12,8 +12,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+DEMO_STANCE := left_hand=6,right_hand=6,left_foot=2,right_foot=2
+
 demo: $(STAMP)
 	$(BIN)/rung check examples/ladder_four_point.json
+	mkdir -p out
+	$(BIN)/rung pose --stance "$(DEMO_STANCE)" --candidates 2 --out out/demo_pose.json
+	$(BIN)/rung hold --pose out/demo_pose.json --seconds 1 --plot out/demo_hold.png
 
 test: $(STAMP)
 	$(BIN)/ruff check .

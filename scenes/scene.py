@@ -129,7 +129,14 @@ class Scene:
         """The hold object a stance entry refers to."""
         if isinstance(hold, OnRung):
             rung = self.rung(hold.index)
-            rung.point(hold.along)  # raises outside the rails
+            # ``along`` shifts a limb from its slot, which may sit up to half the rung off its
+            # centre; the IK, which knows the slots, checks the limb's point against the rails.
+            if abs(hold.along) > 2.0 * rung.half_length:
+                raise StanceError(
+                    f"rung {hold.index}@{hold.along:g}: a shift along the rung must be within "
+                    f"+-{2.0 * rung.half_length:.3f} m (the rung is "
+                    f"{2.0 * rung.half_length:.3f} m long)"
+                )
             return rung
         if self.ground is None:
             raise StanceError("this scene has no ground (ground.enabled = false)")

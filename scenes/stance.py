@@ -14,8 +14,9 @@ FREE_WORDS = ("none", "free", "-")
 
 @dataclass(frozen=True)
 class OnRung:
-    """A limb on rung ``index`` (1 = lowest), ``along`` [m] from the rung's centre along its axis
-    (+y for an untilted ladder: positive is to the robot's left)."""
+    """A limb on rung ``index`` (1 = lowest), shifted ``along`` [m] from the limb's own place
+    on the rung (its slot: the IK puts hands and feet symmetrically about the rung's centre)
+    along the rung's axis (+y for an untilted ladder: positive is to the robot's left)."""
 
     index: int
     along: float = 0.0
@@ -83,8 +84,9 @@ class Stance:
     def parse(cls, text: str, *, rung_count: int | None = None, has_ground: bool = True) -> Stance:
         """Parse ``left_hand=6,right_hand=6@0.1,left_foot=2,right_foot=ground``.
 
-        Each item is ``LIMB=HOLD`` with HOLD a rung number (1 = lowest), optionally ``@ALONG`` in
-        metres along the rung, ``ground``, or ``none``. Unnamed limbs are free.
+        Each item is ``LIMB=HOLD`` with HOLD a rung number (1 = lowest), optionally ``@ALONG``,
+        a shift in metres from the limb's slot along the rung, ``ground``, or ``none``. Unnamed
+        limbs are free.
 
         Args:
             text: The stance text.
