@@ -14,13 +14,13 @@ or, equivalently, ``"q"`` as the full configuration (shape (nq,), pinocchio orde
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from rung.errors import RungError
+from rung.json_file import read_json
 from scenes import Scene, Stance
 from sim.errors import SimInputError
 
@@ -36,15 +36,7 @@ class PoseFile:
 
 def load_pose(scene: Scene, path: str | Path, *, stance: str | None = None) -> PoseFile:
     """Read a pose file for ``scene``'s robot; ``stance`` overrides the file's."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except OSError as error:
-        raise SimInputError(f"{path}: cannot read the pose file: {error.strerror}") from error
-    except json.JSONDecodeError as error:
-        raise SimInputError(
-            f"{path}: not valid JSON at line {error.lineno} column {error.colno}: {error.msg}"
-        ) from error
+    data = read_json(path, SimInputError, "pose file")
     return parse_pose(scene, data, source=str(path), stance=stance)
 
 

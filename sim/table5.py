@@ -9,7 +9,6 @@ about.
 
 from __future__ import annotations
 
-import itertools
 import time
 
 import numpy as np
@@ -18,6 +17,7 @@ from sim.report import Progress, Report, markdown_table, no_progress
 from stability import (
     ContactSet,
     cumulative_minkowski_counts,
+    enumerated_vertex_count,
     evaluate,
     minkowski_hull,
     minkowski_vertex_count,
@@ -64,17 +64,6 @@ def enumerated_sum_points(generators: list[int], seed: int = 0) -> int:
     return len(distinct) - 1
 
 
-def enumerated_eq8(n_contacts: int, edges: int) -> int:
-    """Eq 8 by enumeration of its terms: a non-empty set of contacts, and a multiset of as
-    many edges (the paper's count of sum points for identical pyramids)."""
-    total = 0
-    for k in range(1, n_contacts + 1):
-        subsets = sum(1 for _ in itertools.combinations(range(n_contacts), k))
-        multisets = sum(1 for _ in itertools.combinations_with_replacement(range(edges), k))
-        total += subsets * multisets
-    return total
-
-
 def _time(function, repeats: int) -> float:
     times = []
     for _ in range(repeats):
@@ -94,8 +83,8 @@ def run_table5(*, quick: bool = False, progress: Progress = no_progress) -> Repo
             "mu_0": minkowski_vertex_count(n, 1),
         }
         if n <= 5:
-            row["edges_4_enumerated"] = enumerated_eq8(n, 4)
-            row["mu_0_enumerated"] = enumerated_eq8(n, 1)
+            row["edges_4_enumerated"] = enumerated_vertex_count(n, 4)
+            row["mu_0_enumerated"] = enumerated_vertex_count(n, 1)
         eq8.append(row)
     progress(1, 3, "table5: Eq 8")
     counts = [k for _, k in TABLE_V_BODIES]

@@ -10,7 +10,11 @@ any planner can depend on this package alone::
 from stability.com_region import CoMRegion, com_region
 from stability.contact import Contact
 from stability.contact_set import ContactSet
-from stability.counts import cumulative_minkowski_counts, minkowski_vertex_count
+from stability.counts import (
+    cumulative_minkowski_counts,
+    enumerated_vertex_count,
+    minkowski_vertex_count,
+)
 from stability.errors import (
     NotApplicableError,
     StabilityError,
@@ -50,6 +54,7 @@ __all__ = [
     "cumulative_minkowski_counts",
     "disturbance_wrench",
     "edge_directions",
+    "enumerated_vertex_count",
     "evaluate",
     "face_normals",
     "get_method",

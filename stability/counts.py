@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import combinations, combinations_with_replacement
 from math import comb, prod
 
 from stability.validation import whole
@@ -28,3 +29,16 @@ def cumulative_minkowski_counts(generators: Sequence[int]) -> list[int]:
     """
     counts = [whole(f"generators[{i}]", k, minimum=0) for i, k in enumerate(generators)]
     return [prod(k + 1 for k in counts[: j + 1]) - 1 for j in range(len(counts))]
+
+
+def enumerated_vertex_count(n_contacts: int, edges: int) -> int:
+    """Eq 8 by enumeration rather than by formula: every non-empty set of contacts, times
+    every multiset of as many edges. Slow (exponential); for checking small cases."""
+    n = whole("n_contacts", n_contacts, minimum=1)
+    r = whole("edges", edges, minimum=1)
+    total = 0
+    for k in range(1, n + 1):
+        subsets = sum(1 for _ in combinations(range(n), k))
+        multisets = sum(1 for _ in combinations_with_replacement(range(r), k))
+        total += subsets * multisets
+    return total

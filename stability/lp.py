@@ -201,10 +201,6 @@ class ForceLimitedProblem:
             self._sense[self._n_eq :].copy(),
         )
 
-    def forces(self, x: np.ndarray) -> np.ndarray:
-        """Contact forces [N], shape (n, 3), from a solution vector ``x``."""
-        return self._forces(x)
-
     def _forces(self, x: np.ndarray) -> np.ndarray:
         n = len(self.contact_set)
         return x[: 3 * n].reshape(n, 3) * self.contact_set.max_force[:, None]

@@ -27,13 +27,13 @@ with a log message, except that a key that looks like a misspelt field is an err
 from __future__ import annotations
 
 import difflib
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from rung.json_file import read_json
 from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
@@ -92,15 +92,7 @@ class StanceFile:
 
 def load_stance_file(path: str | Path) -> StanceFile:
     """Read and validate a stance file; raise :class:`StanceFileError` naming the field."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except OSError as error:
-        raise StanceFileError(f"{path}: cannot read the file: {error.strerror}") from error
-    except json.JSONDecodeError as error:
-        raise StanceFileError(
-            f"{path}: not valid JSON at line {error.lineno} column {error.colno}: {error.msg}"
-        ) from error
+    data = read_json(path, StanceFileError, "file")
     return parse_stance(data, source=str(path))
 
 

@@ -1,20 +1,14 @@
-from itertools import combinations, combinations_with_replacement, product
+from itertools import product
 from math import prod
 
 import pytest
 
-from stability import StabilityInputError, cumulative_minkowski_counts, minkowski_vertex_count
-
-
-def enumerate_eq8(n_contacts: int, edges: int) -> int:
-    """Eq 8 by enumeration: a non-empty subset of contacts, each choosing one of ``edges``
-    generators, counted up to the order of the generators chosen."""
-    count = 0
-    for k in range(1, n_contacts + 1):
-        subsets = sum(1 for _ in combinations(range(n_contacts), k))
-        multisets = sum(1 for _ in combinations_with_replacement(range(edges), k))
-        count += subsets * multisets
-    return count
+from stability import (
+    StabilityInputError,
+    cumulative_minkowski_counts,
+    enumerated_vertex_count,
+    minkowski_vertex_count,
+)
 
 
 def test_paper_counts():
@@ -24,7 +18,7 @@ def test_paper_counts():
 
 @pytest.mark.parametrize(("n", "r"), [(1, 4), (2, 3), (3, 4), (5, 2), (6, 6)])
 def test_eq8_matches_enumeration(n, r):
-    assert minkowski_vertex_count(n, r) == enumerate_eq8(n, r)
+    assert minkowski_vertex_count(n, r) == enumerated_vertex_count(n, r)
 
 
 def test_table_v_cumulative_column():

@@ -1,5 +1,5 @@
-from sim.table5 import TABLE_V_PAPER, enumerated_eq8, enumerated_sum_points, run_table5
-from stability import cumulative_minkowski_counts, minkowski_vertex_count
+from sim.table5 import TABLE_V_PAPER, enumerated_sum_points, run_table5
+from stability import cumulative_minkowski_counts
 
 
 def test_table5_numbers_are_consistent():
@@ -23,5 +23,4 @@ def test_table5_numbers_are_consistent():
 
 
 def test_enumeration_helpers_match_the_formulas():
-    assert enumerated_eq8(4, 4) == minkowski_vertex_count(4, 4)
     assert enumerated_sum_points([3, 2]) == cumulative_minkowski_counts([3, 2])[-1]
