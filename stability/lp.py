@@ -219,7 +219,7 @@ class ForceLimitedProblem:
         if flag == _INFEASIBLE:
             return Support(float("inf"), None)
         if flag not in _SOLVED:
-            logger.warning("daqp returned exit flag %d; solving the exact LP instead", flag)
+            logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
             return self.solve_exact(wrench)
         if not self.capped:
             return Support(0.0, self._forces(x))
@@ -254,7 +254,7 @@ class ForceLimitedProblem:
             result = linprog(cost, method=method, **problem)
             if result.status in (0, 2):
                 break
-            logger.warning("HiGHS (%s) did not decide the support LP: %s", method,
+            logger.info("HiGHS (%s) did not decide the support LP: %s", method,
                            result.message)
         if result.status == 2:
             return Support(float("inf"), None)
