@@ -21,11 +21,22 @@ class InteriorPoint:
     radius: float
 
 
+def area_centroid(vertices: np.ndarray) -> np.ndarray:
+    """Centroid of the area of a counter-clockwise polygon, shape (2,) [m]."""
+    x, y = vertices[:, 0], vertices[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = 0.5 * cross.sum()
+    return np.array([((x + np.roll(x, -1)) * cross).sum(),
+                     ((y + np.roll(y, -1)) * cross).sum()]) / (6.0 * area)
+
+
 def chebyshev_centre(polygon: ConvexPolygon) -> InteriorPoint:
     """The point of ``polygon`` farthest from its boundary.
 
     Maximises r subject to n_i . x + r <= b_i for each edge (unit outward normal n_i, offset
-    b_i). A polygon with fewer than 3 vertices (a segment or a point) gives its midpoint.
+    b_i). Elongated polygons have a whole segment of such centres; of those, the one closest
+    (in the 1-norm) to the area centroid is returned, so symmetric stances get symmetric
+    targets. A polygon with fewer than 3 vertices (a segment or a point) gives its midpoint.
     """
     vertices = polygon.vertices
     if len(vertices) < 3:
@@ -42,4 +53,20 @@ def chebyshev_centre(polygon: ConvexPolygon) -> InteriorPoint:
     if result.status != 0:
         raise IKSolverError(f"Chebyshev centre LP failed on a {len(vertices)}-gon: "
                             f"{result.message}")
-    return InteriorPoint(result.x[:2].copy(), float(result.x[2]))
+    radius = float(result.x[2]) * (1.0 - 1e-9)
+    centroid = area_centroid(vertices)
+    # Second LP over (x, y, tx, ty): min tx + ty, |p - centroid| <= t, distance >= radius.
+    rows = [np.hstack([normals, np.zeros((len(normals), 2))])]
+    bounds_ub = [offsets - radius]
+    for sign in (1.0, -1.0):
+        rows.append(np.hstack([sign * np.eye(2), -np.eye(2)]))
+        bounds_ub.append(sign * centroid)
+    second = linprog(
+        np.array([0.0, 0.0, 1.0, 1.0]),
+        A_ub=np.vstack(rows),
+        b_ub=np.concatenate(bounds_ub),
+        bounds=[(None, None)] * 2 + [(0.0, None)] * 2,
+        method="highs",
+    )
+    point = second.x[:2].copy() if second.status == 0 else result.x[:2].copy()
+    return InteriorPoint(point, float(result.x[2]))

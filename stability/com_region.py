@@ -95,6 +95,7 @@ class _DirectionalLP:
         self.sense = np.r_[np.full(n_eq, _EQUALITY), sense, _EQUALITY].astype(np.int32)
         self.n = self.A.shape[1]
         self.count = 0
+        self._model = None
 
     def support(self, direction: np.ndarray) -> np.ndarray | None:
         """The feasible u maximising ``direction . u``, or None when the stance holds no CoM."""
@@ -103,7 +104,18 @@ class _DirectionalLP:
             return None
         cost = np.zeros(self.n)
         cost[-2:] = -direction
-        x, _, flag, _ = daqp.solve(None, cost, self.A, self.upper, self.lower, self.sense)
+        try:
+            if self._model is None:  # one workspace for every direction: only the cost changes
+                self._model = daqp.Model()
+                self._model.settings = {"eps_prox": 1e-3}  # proximal iterations: H is zero
+                self._model.setup(np.zeros((self.n, self.n)), cost, self.A, self.upper,
+                                  self.lower, self.sense)
+            else:
+                self._model.update(f=cost)
+            x, _, flag, _ = self._model.solve()
+        except RuntimeError as error:  # daqp refused the set-up (e.g. dependent equalities)
+            logger.debug("daqp LP failed (%s); using HiGHS for direction %s", error, direction)
+            return self._support_exact(cost)
         if flag in (1, 2):
             return x[-2:].copy()
         if flag == -1:

@@ -103,14 +103,13 @@ class ForceLimitedProblem:
         self._reduction = independent_rows(self._wrench_rows)
         n_eq = len(self._reduction)
         self._A = np.vstack([self._reduction @ self._wrench_rows, rows])
-        self._upper = np.r_[np.zeros(n_eq), upper]
-        self._lower = np.r_[np.zeros(n_eq), lower]
-        self._sense = np.r_[np.full(n_eq, _EQUALITY), sense].astype(np.int32)
+        self._upper = np.concatenate([np.zeros(n_eq), upper])
+        self._lower = np.concatenate([np.zeros(n_eq), lower])
+        self._sense = np.concatenate([np.full(n_eq, _EQUALITY, dtype=np.int32), sense])
         self._n_eq = n_eq
         #: Divisors of the Newton-Euler rows: force [N] then moment [N m].
-        self.wrench_scale = np.r_[
-            np.full(3, self._force_scale), np.full(3, self._force_scale * self._length_scale)
-        ]
+        self.wrench_scale = np.full(6, self._force_scale)
+        self.wrench_scale[3:] *= self._length_scale
         self.wrench_scale.setflags(write=False)
         diagonal = np.full(self._n_vars, REGULARIZATION if capped else 1.0)
         if capped:
@@ -118,6 +117,13 @@ class ForceLimitedProblem:
         self._H = np.diag(diagonal)
         self._f = np.zeros(self._n_vars)
         self._mu_sum = float(np.sum(1.0 + contact_set.mu**2))
+        # The bound between the QP's s and the LP optimum (module docstring), as a factor.
+        self._gap = float(np.sqrt(1.0 + REGULARIZATION * self._mu_sum))
+        # Every wrench is producible when Newton-Euler keeps all 6 rows: skip the range check.
+        self._full_rank = self._n_eq == 6
+        # One daqp workspace per problem: set up once, then only the bounds change.
+        self._model = daqp.Model()
+        self._model.setup(self._H, self._f, self._A, self._upper, self._lower, self._sense)
 
     def _constraints(self, lever: np.ndarray):
         """Newton-Euler rows (6, n_vars), then the other rows over ``x = (g_1 .. g_n[, s])``
@@ -179,7 +185,7 @@ class ForceLimitedProblem:
         """Constraint bounds with the Newton-Euler rows set to ``wrench`` (scaled); None when
         ``wrench`` lies outside what the contacts can produce at all."""
         target = np.asarray(wrench, dtype=float) / self.wrench_scale
-        if not consistent(self._reduction, target):
+        if not (self._full_rank or consistent(self._reduction, target)):
             return None
         upper = self._upper.copy()
         lower = self._lower.copy()
@@ -215,7 +221,8 @@ class ForceLimitedProblem:
         if bounds is None:
             return Support(float("inf"), None)
         upper, lower = bounds
-        x, _, flag, _ = daqp.solve(self._H, self._f, self._A, upper, lower, self._sense)
+        self._model.update(bupper=upper, blower=lower)
+        x, _, flag, _ = self._model.solve()
         if flag == _INFEASIBLE:
             return Support(float("inf"), None)
         if flag not in _SOLVED:
@@ -224,8 +231,7 @@ class ForceLimitedProblem:
         if not self.capped:
             return Support(0.0, self._forces(x))
         ratio = max(float(x[-1]), 0.0)
-        lower_bound = ratio / np.sqrt(1.0 + REGULARIZATION * self._mu_sum)
-        if lower_bound <= 1.0 < ratio:
+        if ratio / self._gap <= 1.0 < ratio:
             return self.solve_exact(wrench)
         return Support(ratio, self._forces(x), exact=False)
 

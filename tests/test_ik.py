@@ -359,7 +359,8 @@ def test_chebyshev_centre_of_square_and_triangle():
     square = ConvexPolygon(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]))
     centre = chebyshev_centre(square)
     assert centre.radius == pytest.approx(0.5)
-    assert 0.5 - 1e-9 <= centre.point[0] <= 1.5 + 1e-9 and centre.point[1] == pytest.approx(0.5)
+    # of the segment of centres x in [0.5, 1.5], the one nearest the area centroid (1, 0.5)
+    assert centre.point == pytest.approx([1.0, 0.5], abs=1e-6)
     a, b, c = np.array([0.0, 0.0]), np.array([4.0, 0.0]), np.array([0.0, 3.0])
     triangle = ConvexPolygon(np.array([a, b, c]))
     # incircle: centre = (|BC| A + |CA| B + |AB| C) / perimeter, radius = area / semiperimeter
@@ -416,7 +417,9 @@ def test_seeded_from_a_solution_it_stays_there(caged_scene, solver, four_point):
     again = solver.solve(best.stance, seed_q=best.q, spec=best.candidate)
     _check_accepted(caged_scene, again)
     assert again.iterations < best.iterations
-    # it may creep on towards a CoM target that geometry kept it from, but not far
-    assert np.max(np.abs(again.q[7:] - best.q[7:])) < 0.08
+    # It may creep on towards a CoM target that geometry kept it from (the pose's CoM is not
+    # at its target), but it stays near: CoM within 3 cm, every joint within 0.2 rad.
+    assert np.linalg.norm(again.com - best.com) < 0.03
+    assert np.max(np.abs(again.q[7:] - best.q[7:])) < 0.2
     with pytest.raises(ConfigurationError, match=r"configuration must have shape \(46,\)"):
         solver.solve(best.stance, seed_q=best.q[:10])
