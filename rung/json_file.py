@@ -13,9 +13,11 @@ def read_json(path: str | Path, error: type[RungError], what: str = "file"):
     (and the line and column of a syntax error)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as failure:
         raise error(f"{path}: cannot read the {what}: {failure.strerror}") from failure
+    except UnicodeDecodeError as failure:
+        raise error(f"{path}: the {what} is not UTF-8 text: {failure.reason}") from failure
     try:
         return json.loads(text)
     except json.JSONDecodeError as failure:

@@ -17,13 +17,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from scenes import GRAVITY, Scene
+from sim.errors import SimError
 from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.poses import tilt_pose
 from sim.report import Progress, Report, markdown_table, no_progress
 from sim.settings import SimSettings
 from sim.table4 import LOAD
-from stability import StabilityError, TooManyVerticesError, evaluate
+from stability import TooManyVerticesError, evaluate
 
 logger = logging.getLogger(__name__)
 
@@ -146,7 +147,7 @@ def run_accuracy(
         progress(len(trials), total, "accuracy: flat-ground trials")
     poses = ladder_poses(ladder_scene, config, progress) if config.ladder_poses else []
     if config.ladder_poses and not poses:
-        raise StabilityError("the stance IK found no ladder pose for the accuracy study")
+        raise SimError("the stance IK found no ladder pose for the accuracy study")
     torque = ladder_scene.robot.limbs["left_hand"].finger_torque
     for index in range(config.ladder_poses):
         q, stance = poses[index % len(poses)]

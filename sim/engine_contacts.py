@@ -5,7 +5,8 @@ position on the world object, the normal from the object towards the robot, the 
 friction for that object, and the scene's per-point force limit for that link. A limb's
 contact links count for that limb (phalanges for its hand's finger effector, as in
 ``Scene.contacts``); any other link touching the world (a knee on a rung) becomes an effector
-of its own, ``body:<link>``, capped like a foot.
+of its own, ``body:<link>``, each of its points capped like a foot point and its total
+uncapped (a strong, unplanned contact).
 """
 
 from __future__ import annotations

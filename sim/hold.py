@@ -37,7 +37,8 @@ class HoldSample:
     Attributes:
         time: Time since the start (pinned phase included) [s].
         drift: Base displacement from the start pose [m].
-        strength_ratio: ``lp`` strength ratio of the engine's contacts at this instant [-].
+        strength_ratio: ``lp`` strength ratio of the engine's contacts at this instant [-];
+            NaN when not evaluated.
         touching: Limbs of the stance in contact with their hold.
         normal_force: Engine normal force per limb (body contacts included) [N].
         contact_points: Number of engine contact points with the world.
@@ -58,7 +59,8 @@ class HoldResult:
     Attributes:
         held: True when the base ended within ``drift_limit`` of its start and no hold was lost.
         reason: One sentence a person can act on.
-        fell_at: Time the base passed ``drift_limit`` [s] (None if it never did).
+        fell_at: First time the base passed ``drift_limit`` [s] (None if it never did; a pose
+            that swayed past it and came back within the limit still ``held``).
         lost_holds: Limbs that lost their hold, with the time it happened [s].
         slipped: Limbs whose pad moved more than 2 cm, with the distance [m].
         final_drift: Base displacement at the end [m].
@@ -91,9 +93,7 @@ class HoldResult:
                 {
                     "time": s.time,
                     "drift": s.drift,
-                    "strength_ratio": s.strength_ratio
-                    if math.isfinite(s.strength_ratio)
-                    else "inf",
+                    "strength_ratio": _ratio_json(s.strength_ratio),
                     "touching": list(s.touching),
                     "normal_force": s.normal_force,
                     "contact_points": s.contact_points,
@@ -101,6 +101,13 @@ class HoldResult:
                 for s in self.samples
             ],
         }
+
+
+def _ratio_json(ratio: float):
+    """A strength ratio as JSON: a number, "inf" (unsupportable), or None (not evaluated)."""
+    if math.isnan(ratio):
+        return None
+    return ratio if math.isfinite(ratio) else "inf"
 
 
 def _hold_objects(scene: Scene, stance: Stance) -> dict[str, str]:
@@ -126,8 +133,9 @@ def online_strength_ratio(scene: Scene, simulation: Simulation, points) -> float
     contacts = to_contacts(scene, points)
     if not contacts:
         return float("inf")
-    contacts, limits = scale_limits(contacts, effector_limits(scene, contacts),
-                                    finger=simulation.grip)
+    contacts, limits = scale_limits(
+        contacts, effector_limits(scene, contacts), finger=simulation.grip
+    )
     com = simulation.center_of_mass()
     try:
         verdict = evaluate(
@@ -136,8 +144,9 @@ def online_strength_ratio(scene: Scene, simulation: Simulation, points) -> float
             scene.robot.mass,
             effector_limits=limits,
             gravity=(0.0, 0.0, -GRAVITY),
-            external_wrench=external_wrench(simulation.external_force,
-                                            simulation.base_pose()[:3, 3], com),
+            external_wrench=external_wrench(
+                simulation.external_force, simulation.base_pose()[:3, 3], com
+            ),
         )
     except StabilityInputError as error:  # e.g. coincident engine points
         logger.debug("online evaluation skipped: %s", error)

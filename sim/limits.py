@@ -22,12 +22,15 @@ def scale_limits(
     effectors (``<hand>_fingers``: each phalanx contact and their total); palm contacts, the
     hand resting or pushing on its hold, keep their caps.
     """
+
     def factor(effector: str) -> float:
         if effector.endswith(FINGERS_SUFFIX):
             return finger
         return foot if effector.endswith("foot") else 1.0
 
-    scaled = [Contact(c.position, c.normal, c.mu, c.max_force * factor(c.effector), c.effector)
-              for c in contacts]
+    scaled = [
+        Contact(c.position, c.normal, c.mu, c.max_force * factor(c.effector), c.effector)
+        for c in contacts
+    ]
     limits = {effector: cap * factor(effector) for effector, cap in effector_limits.items()}
     return scaled, limits

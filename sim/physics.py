@@ -75,6 +75,17 @@ class Simulation:
         settings = SimSettings() if settings is None else settings
         self.scene = scene
         self.settings = settings
+        # Check every input before a client is connected, so a bad one leaks nothing.
+        self.external_force = (
+            None if external_force is None else np.asarray(external_force, dtype=float)
+        )
+        if self.external_force is not None and (
+            self.external_force.shape != (3,) or not np.all(np.isfinite(self.external_force))
+        ):
+            raise SimError(f"external_force must be 3 finite numbers [N], got {external_force!r}")
+        if gui and client is not None:
+            raise SimError("gui=True opens its own client; pass client=None with it")
+        q = scene.robot.check_configuration(q)
         if client is None and gui:
             client = pybullet.connect(pybullet.GUI)
             self._owns_gui = True
@@ -97,13 +108,6 @@ class Simulation:
             ]
             for index in self.loaded.links.values()
         }
-        self.external_force = (
-            None if external_force is None else np.asarray(external_force, dtype=float)
-        )
-        if self.external_force is not None and self.external_force.shape != (3,):
-            raise SimError(
-                f"external_force must have shape (3,) [N], got {self.external_force.shape}"
-            )
         nominal = scene.robot.limbs["left_hand"].finger_torque
         #: Finger torque over the robot file's: the scale on every grip limit (Eq 7) [-].
         self.grip = 1.0 if finger_torque is None or nominal == 0 else finger_torque / nominal
@@ -171,8 +175,12 @@ class Simulation:
             if self.external_force is not None:  # PyBullet clears forces after every step
                 origin = self.base_pose()[:3, 3]
                 pybullet.applyExternalForce(
-                    self.loaded.robot, -1, self.external_force.tolist(), origin.tolist(),
-                    pybullet.WORLD_FRAME, physicsClientId=self.client,
+                    self.loaded.robot,
+                    -1,
+                    self.external_force.tolist(),
+                    origin.tolist(),
+                    pybullet.WORLD_FRAME,
+                    physicsClientId=self.client,
                 )
             pybullet.stepSimulation(physicsClientId=self.client)
         self.time += steps * self.settings.time_step

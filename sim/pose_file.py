@@ -79,6 +79,7 @@ def _configuration(scene: Scene, data: dict, source: str) -> np.ndarray:
                 f"{source}: 'joint_names' must name the {len(q) - 7} joints of q[7:], "
                 f"got {len(names) if isinstance(names, list) else names!r}"
             )
-        return robot.configuration(dict(zip(names, q[7:], strict=True)),
-                                   base_position=q[:3], base_quaternion_xyzw=q[3:7])
+        return robot.configuration(
+            dict(zip(names, q[7:], strict=True)), base_position=q[:3], base_quaternion_xyzw=q[3:7]
+        )
     raise SimInputError(f"{source}: a pose needs 'joints' (with 'base') or 'q'")

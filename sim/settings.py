@@ -47,15 +47,19 @@ class SimSettings:
             "velocity_gain",
         ):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not value > 0:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise SimInputError(f"SimSettings.{name} must be a number > 0, got {value!r}")
-        if self.finger_squeeze < 0:
+        if (
+            isinstance(self.finger_squeeze, bool)
+            or not isinstance(self.finger_squeeze, (int, float))
+            or self.finger_squeeze < 0
+        ):
             raise SimInputError(
                 f"SimSettings.finger_squeeze must be >= 0, got {self.finger_squeeze!r}"
             )
         for name in ("solver_iterations", "sample_every"):
             value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise SimInputError(f"SimSettings.{name} must be an integer >= 1, got {value!r}")
         if self.fall_limit < self.drift_limit:
             raise SimInputError(

@@ -1,11 +1,11 @@
 """The paper's four-point ladder experiment (section V, Tables III and IV), in PyBullet.
 
 A four-point ladder pose within Table III's bounds comes from the stance IK. Bisection finds
-the least finger torque at which PyBullet holds it, and the torque is set just above that
-(within 10 %), so the robot barely holds, as in the paper. At the force limits of that torque,
-the paper's convex hull (``hull``) has to have its foot and finger limits scaled up before it
-predicts support (the paper needed factors of 6 to 9); a faithful force-limited estimator
-(``lp``) should give a strength ratio of about 1.
+the least finger torque at which PyBullet holds it (to 5 %, 20 % with ``--quick``), and the
+limits are taken at that torque, so the robot barely holds, as in the paper (within 10 %).
+At those limits the paper's convex hull (``hull``) had to have its foot and finger limits
+scaled up before it predicted support (by factors of 6 to 9); a faithful force-limited
+estimator (``lp``) should give a strength ratio of about 1.
 """
 
 from __future__ import annotations
@@ -18,13 +18,14 @@ import numpy as np
 from scenes import GRAVITY, Scene
 from sim.engine_contacts import effector_limits as engine_limits
 from sim.engine_contacts import to_contacts
+from sim.errors import SimError
 from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.physics import Simulation
 from sim.report import Progress, Report, markdown_table, no_progress
+from sim.search import bisect
 from sim.settings import SimSettings
-from sim.tilt import _bisect
-from stability import StabilityError, TooManyVerticesError, evaluate
+from stability import TooManyVerticesError, evaluate
 
 logger = logging.getLogger(__name__)
 
@@ -72,7 +73,8 @@ def four_point_pose(scene: Scene, candidates: int):
     solutions = StanceSolver(scene).candidates(stance, candidates)
     accepted = [s for s in solutions if s.success]
     if not accepted:
-        raise StabilityError(f"no accepted IK candidate for {STANCE}: {solutions[0].reason}")
+        reason = solutions[0].reason if solutions else "the IK returned no candidate"
+        raise SimError(f"no accepted IK candidate for {STANCE}: {reason}")
     return accepted[0]
 
 
@@ -95,7 +97,8 @@ def run_table4(
         scene, q, stance, settings=settings, finger_torque=0.02 * nominal, evaluate_online=False
     )
     trials = []
-    expected = 2 + math.ceil(math.log2(1.0 / tolerance)) + 3
+    # PyBullet trials: both ends, then one per halving of the bracket; then the estimators.
+    expected = 2 + math.ceil(math.log2(math.log(50.0) / math.log(1.0 + tolerance))) + 1
 
     def holds(weakening: float) -> bool:
         torque = nominal * math.exp(-weakening)
@@ -115,9 +118,9 @@ def run_table4(
     # Holding falls off as the torque drops below the robot file's (far above it, the squeeze
     # itself throws the hands off the rung at release), so bisect on log(nominal / torque)
     # from 0 (the robot file's torque) to log(50) (2 % of it).
-    strong, weak = _bisect(holds, 0.0, math.log(50.0), math.log(1.0 + tolerance))
+    strong, weak = bisect(holds, 0.0, math.log(50.0), math.log(1.0 + tolerance))
     if strong is None:
-        raise StabilityError(
+        raise SimError(
             f"the four-point pose does not hold at the robot file's finger torque "
             f"({nominal} N m): {trials[-1]['reason']}"
         )
@@ -169,7 +172,7 @@ def run_table4(
         scaled, scaled_limits = scale_limits(contacts, limits, finger=finger)
         return _ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0
 
-    first_finger = _bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
+    first_finger = bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
     progress(expected, expected, "table4: estimators")
     data = {
         "stance": STANCE,
@@ -180,7 +183,7 @@ def run_table4(
         "nominal_finger_torque": nominal,
         "least_finger_torque": least,
         "slips_at": barely,
-        "margin": None if barely is None else least / barely - 1.0,
+        "margin": None if barely is None else 1.0 - barely / least,
         "trials": trials,
         "strength_ratio_at_physical_limits": physical,
         "table_iv": rows,

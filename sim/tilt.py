@@ -20,6 +20,7 @@ from scenes import GRAVITY, Scene
 from sim.hold import hold_pose
 from sim.poses import tilt_pose
 from sim.report import Progress, Report, markdown_table, no_progress
+from sim.search import bisect
 from sim.settings import SimSettings
 from stability import evaluate
 
@@ -52,27 +53,6 @@ class TiltConfig:
         return cls(tolerance=0.04, hold_time=1.5)
 
 
-def _bisect(holds, low: float, high: float, tolerance: float, on_trial=None):
-    """Bracket the switch of a monotone predicate: ``holds(low)`` true, ``holds(high)`` false.
-
-    Returns ``(last_true, first_false)``; ``(high, None)`` when it never switches and
-    ``(None, low)`` when it is false already at ``low``.
-    """
-    if not holds(low):
-        return None, low
-    if holds(high):
-        return high, None
-    while high - low > tolerance:
-        middle = 0.5 * (low + high)
-        if holds(middle):
-            low = middle
-        else:
-            high = middle
-        if on_trial:
-            on_trial()
-    return low, high
-
-
 def predicted_limit(scene: Scene, config: TiltConfig, method: str):
     """Bracket of the arm angle [rad] above which ``method`` predicts a fall."""
     stance = scene.parse_stance(FEET)
@@ -90,7 +70,7 @@ def predicted_limit(scene: Scene, config: TiltConfig, method: str):
         return verdict.stable
 
     low, high = config.shoulder_range
-    return _bisect(stable, low, high, 1e-4)
+    return bisect(stable, low, high, 1e-4)
 
 
 def run_tilt(scene: Scene, *, quick: bool = False, progress: Progress = no_progress) -> Report:
@@ -112,7 +92,7 @@ def run_tilt(scene: Scene, *, quick: bool = False, progress: Progress = no_progr
         progress(len(trials), expected, f"tilt: PyBullet trial at {theta:.3f} rad")
         return result.held
 
-    physics = _bisect(held, low, high, config.tolerance)
+    physics = bisect(held, low, high, config.tolerance)
     predictions = {method: predicted_limit(scene, config, method) for method in METHODS}
     # A false positive: an estimator calls a pose stable that fell in PyBullet.
     false_positives = {}
@@ -156,7 +136,7 @@ def run_tilt(scene: Scene, *, quick: bool = False, progress: Progress = no_progr
 
 
 def _limit(bracket) -> float | None:
-    """Midpoint of a bracket, or None when it is open."""
+    """Midpoint of a bracket, or None when it is open (see :func:`_limit_text`)."""
     low, high = bracket
     if low is None or high is None:
         return None
@@ -173,7 +153,7 @@ def _markdown(data: dict) -> str:
         rows.append(
             [
                 method,
-                "never" if limit is None else f"{limit:.4f}",
+                _limit_text(bracket),
                 gap,
                 "" if com is None else f"{com * 1e3:.1f}",
                 data["false_positives"][method],
@@ -182,11 +162,12 @@ def _markdown(data: dict) -> str:
     if fall is not None:
         rows.append(["PyBullet fall", f"{fall:.4f}", "", f"{data['com_x_at_fall'] * 1e3:.1f}", ""])
     low, high = data["physics_bracket"]
-    fell = (
-        "never fell in the range"
-        if high is None
-        else f"held at {low:.4f} rad, fell at {high:.4f} rad"
-    )
+    if low is None:
+        fell = f"fell already at {high:.4f} rad"
+    elif high is None:
+        fell = f"held over the whole range, up to {low:.4f} rad"
+    else:
+        fell = f"held at {low:.4f} rad, fell at {high:.4f} rad"
     settings = data["settings"]
     return "\n".join(
         [
@@ -254,3 +235,13 @@ def _figure(scene: Scene, config: TiltConfig, data: dict):
     axis.set_title("Forward tilt: trials (o held, x fell) and predicted limits")
     axis.legend(fontsize=8)
     return figure
+
+
+def _limit_text(bracket) -> str:
+    """A predicted limit: its value, or which way the bracket is open."""
+    low, high = bracket
+    if low is None:
+        return f"falls already at {high:.4f}"
+    if high is None:
+        return "never (stable over the range)"
+    return f"{0.5 * (low + high):.4f}"

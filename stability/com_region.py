@@ -23,7 +23,7 @@ from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import StabilityError, StabilityInputError
 from stability.lp import ForceLimitedProblem, consistent, independent_rows
-from stability.polygon import ConvexPolygon, PlaneFrame
+from stability.polygon import GEOMETRY_TOLERANCE, ConvexPolygon, PlaneFrame
 from stability.validation import positive, vector, whole
 from stability.wrench import DEFAULT_GRAVITY, skew
 
@@ -182,11 +182,13 @@ def com_region(
         return CoMRegion(frame, None, tolerance, lp.count, time.perf_counter() - start)
     initial = ConvexPolygon.hull_of(np.array(points))
     if len(initial.vertices) < 3:
-        # A point or a segment: sample a few more directions and stop there.
+        # Two first directions met at one sharp vertex, or the region is a point or a
+        # segment: sample more directions; refine as usual unless it stays degenerate.
         for angle in np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False):
             points.append(lp.support(np.array([np.cos(angle), np.sin(angle)])))
-        polygon = ConvexPolygon.hull_of(np.array(points))
-        return CoMRegion(frame, polygon, tolerance, lp.count, time.perf_counter() - start)
+        initial = ConvexPolygon.hull_of(np.array(points))
+        if len(initial.vertices) < 3:
+            return CoMRegion(frame, initial, tolerance, lp.count, time.perf_counter() - start)
 
     # Each pending edge (a, b) of the counter-clockwise inner polygon is checked once along
     # its outward normal; a point found beyond it by more than the tolerance splits it in two.
@@ -196,7 +198,7 @@ def com_region(
         a, b = pending.pop()
         edge = b - a
         length = float(np.linalg.norm(edge))
-        if length <= tolerance:
+        if length <= GEOMETRY_TOLERANCE:  # coincident points: no normal to test along
             continue
         if lp.count >= max_lps:
             raise StabilityError(

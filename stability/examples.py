@@ -2,8 +2,9 @@
 
 The ladder's rungs run along world y in the plane x = 0; the robot hangs on the -x side. Feet
 stand on top of a rung (normals up), hands hook a higher rung with finger contacts around its
-far side (normals point radially out of the rung, towards +x and up), so the hands pull the
-robot towards the ladder. This is the paper's planar grip model (Eq 5) made three-dimensional.
+far side (normals point radially out of the rung, towards +x, from 45 deg above the axis to
+30 deg below it), so the hands pull the robot towards the ladder. This is the paper's planar
+grip model (Eq 5) made three-dimensional.
 """
 
 from __future__ import annotations

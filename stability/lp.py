@@ -13,9 +13,10 @@ daqp is a dual active-set solver for strictly convex QPs; it solves the LP's equ
 
 over the same constraints. Its ``s`` is feasible, so it is an upper bound on ``s*``; and since
 every pyramid edge satisfies ``|g_i|^2 <= (1 + mu_i^2)(n_i . g_i)^2``, the QP optimum also gives
-the lower bound ``s* >= s / sqrt(1 + eps K)`` with ``K = sum_i (1 + mu_i^2)``. With
-``eps = 1e-6`` the two bounds differ by less than 1e-5 relative; when they straddle 1 the stance
-is decided by an exact HiGHS LP instead, so ``stable`` is never decided by the regularisation.
+the lower bound ``s* >= s / sqrt(1 + eps K)`` with ``K = sum_i (1 + mu_i^2)``. Choosing
+``eps = 1e-5 / K`` keeps the two bounds within 5e-6 relative for any number of contacts;
+when they straddle 1 the stance is decided by an exact HiGHS LP instead, so ``stable`` is never
+decided by the regularisation.
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ from stability.wrench import skew
 
 logger = logging.getLogger(__name__)
 
-#: Weight of the force regularisation, relative to the strength ratio's.
-REGULARIZATION = 1e-6
+#: Budget of the force regularisation: ``eps = REGULARIZATION / K`` (module docstring), so
+#: the QP's ratio is within ``REGULARIZATION / 2`` relative of the LP optimum.
+REGULARIZATION = 1e-5
 #: Relative singular value below which Newton-Euler rows count as dependent.
 RANK_TOLERANCE = 1e-10
 _INF = 1e30
@@ -53,7 +55,7 @@ class Support:
             supported [-]; ``inf`` when no scale suffices.
         forces: Contact forces [N] that apply the wrench at that scale, shape (n, 3); None for
             methods that do not produce forces.
-        exact: False when ``strength_ratio`` is the QP's upper bound (within 1e-5 relative of
+        exact: False when ``strength_ratio`` is the QP's upper bound (within 5e-6 relative of
             the LP optimum) rather than an exact LP optimum.
     """
 
@@ -111,14 +113,15 @@ class ForceLimitedProblem:
         self.wrench_scale = np.full(6, self._force_scale)
         self.wrench_scale[3:] *= self._length_scale
         self.wrench_scale.setflags(write=False)
-        diagonal = np.full(self._n_vars, REGULARIZATION if capped else 1.0)
+        mu_sum = float(np.sum(1.0 + contact_set.mu**2))  # K in the module docstring
+        eps = REGULARIZATION / mu_sum
+        diagonal = np.full(self._n_vars, eps if capped else 1.0)
         if capped:
             diagonal[-1] = 1.0
         self._H = np.diag(diagonal)
         self._f = np.zeros(self._n_vars)
-        self._mu_sum = float(np.sum(1.0 + contact_set.mu**2))
-        # The bound between the QP's s and the LP optimum (module docstring), as a factor.
-        self._gap = float(np.sqrt(1.0 + REGULARIZATION * self._mu_sum))
+        #: The QP's ratio over the LP optimum is at most this factor (about 1 + 5e-6).
+        self.certified_factor = float(np.sqrt(1.0 + eps * mu_sum))
         # Every wrench is producible when Newton-Euler keeps all 6 rows: skip the range check.
         self._full_rank = self._n_eq == 6
         # One daqp workspace per problem: set up once, then only the bounds change.
@@ -231,7 +234,7 @@ class ForceLimitedProblem:
         if not self.capped:
             return Support(0.0, self._forces(x))
         ratio = max(float(x[-1]), 0.0)
-        if ratio / self._gap <= 1.0 < ratio:
+        if ratio / self.certified_factor <= 1.0 < ratio:
             return self.solve_exact(wrench)
         return Support(ratio, self._forces(x), exact=False)
 

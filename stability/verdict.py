@@ -26,7 +26,7 @@ class Verdict:
             the order of the contacts; None when the method gives none or nothing supports it.
         residual: Largest error of ``forces`` against the required wrench [N or N m]; 0.0
             when there are no forces.
-        exact: False when ``strength_ratio`` is a certified upper bound within 1e-5 relative of
+        exact: False when ``strength_ratio`` is a certified upper bound within 5e-6 relative of
             the optimum (the ``lp`` method's fast path) rather than the optimum itself.
         solve_time: Wall time the method took [s].
     """

@@ -117,7 +117,7 @@ def run(*, repeats: int) -> None:
         region_table.add_row(
             str(len(contacts)),
             str(region.lp_count),
-            str(len(region.polygon.vertices)),
+            "empty" if region.empty else str(len(region.polygon.vertices)),
             _format(region.build_time),
             f"{rate:.2e}",
         )

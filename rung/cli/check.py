@@ -8,7 +8,7 @@ import json
 from rich.console import Console
 from rich.table import Table
 
-from stability import METHODS, NotApplicableError, StabilityError
+from stability import METHODS, StabilityError
 from stability.stance_file import load_stance_file
 
 
@@ -40,9 +40,10 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         try:
             results[name] = stance.evaluate(name).to_dict()
-        except (NotApplicableError, StabilityError) as error:
-            # With every method, one method's refusal or failure is reported, not fatal;
-            # input errors are caught when the file is read, before any method runs.
+        except StabilityError as error:
+            # With every method, one method's refusal (NotApplicableError, a Minkowski sum
+            # over budget) or failure is reported in its row, not fatal; the file's fields
+            # were validated when it was read.
             if args.method != "all":
                 raise
             results[name] = {"method": name, "error": str(error)}
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         shown = ratio if isinstance(ratio, str) else f"{ratio:.4f}"
         note = METHODS[name].summary
         if not result["exact"]:
-            note += " (ratio certified to 1e-5)"
+            note += " (ratio certified to 5e-6)"
         table.add_row(
             name,
             "yes" if result["stable"] else "no",
