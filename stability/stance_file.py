@@ -38,8 +38,9 @@ from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
 from stability.evaluate import evaluate
+from stability.validation import positive, vector
 from stability.verdict import Verdict
-from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench
+from stability.wrench import DEFAULT_GRAVITY
 
 logger = logging.getLogger(__name__)
 
@@ -73,6 +74,22 @@ class StanceFile:
     com_acceleration: np.ndarray | None = None
     angular_momentum_rate: np.ndarray | None = None
     external_wrench: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        """Validate with the checks ``evaluate`` applies, storing arrays and numbers."""
+        set_ = object.__setattr__
+        set_(self, "contacts", tuple(self.contacts))
+        set_(self, "com", vector("com", self.com))
+        set_(self, "mass", positive("mass", self.mass))
+        set_(self, "gravity", vector("gravity", self.gravity))
+        for name, size in (("com_acceleration", 3), ("angular_momentum_rate", 3),
+                           ("external_wrench", 6)):
+            if getattr(self, name) is not None:
+                set_(self, name, vector(name, getattr(self, name), size=size))
+        contact_set = ContactSet.build(self.contacts, self.effector_limits, self.edges)
+        set_(self, "edges", contact_set.edges)
+        if self.effector_limits is not None:
+            set_(self, "effector_limits", dict(contact_set.effector_limits))
 
     def evaluate(self, method: str = "lp") -> Verdict:
         """Run ``method`` on this stance."""
@@ -125,19 +142,8 @@ def parse_stance(data, source: str = "<stance>") -> StanceFile:
             f"{source}: effector_limits must be an object of effector name -> cap [N], "
             f"got {_kind(limits)}"
         )
-    stance = StanceFile(path=source, contacts=contacts, effector_limits=limits, **fields)
     try:
-        # Validate every remaining field with the checks evaluate() applies, naming the file.
-        ContactSet.build(stance.contacts, stance.effector_limits, stance.edges)
-        disturbance_wrench(
-            stance.com,
-            stance.mass,
-            reference=np.zeros(3),
-            gravity=stance.gravity,
-            com_acceleration=stance.com_acceleration,
-            angular_momentum_rate=stance.angular_momentum_rate,
-            external_wrench=stance.external_wrench,
-        )
+        stance = StanceFile(path=source, contacts=contacts, effector_limits=limits, **fields)
     except StabilityInputError as error:
         raise StanceFileError(f"{source}: {error}") from error
     return stance
