@@ -87,6 +87,9 @@ def _plot(result, path: str) -> None:
     bottom.axhline(1.0, color="tab:red", linestyle="--")
     bottom.set_ylabel("lp strength ratio")
     bottom.set_xlabel("time [s]")
+    for axis in (top, bottom):
+        axis.axvline(result.settings.pin_time, color="0.5", linestyle=":", label="base released")
+    top.legend(fontsize=8)
     top.set_title(result.reason[:90])
     figure.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(figure)
