@@ -21,10 +21,10 @@ from sim.errors import SimError
 from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.poses import tilt_pose
+from sim.predict import ratio_json, strength_ratio
 from sim.report import Progress, Report, markdown_table, no_progress
 from sim.settings import SimSettings
 from sim.table4 import LOAD
-from stability import TooManyVerticesError, evaluate
 
 logger = logging.getLogger(__name__)
 
@@ -78,9 +78,7 @@ class Trial:
             "grip": self.grip,
             "held": self.held,
             "reason": self.reason,
-            "strength_ratio": {
-                m: (r if math.isfinite(r) else "inf") for m, r in self.ratios.items()
-            },
+            "strength_ratio": {m: ratio_json(r) for m, r in self.ratios.items()},
         }
 
 
@@ -89,21 +87,8 @@ def _predict(scene: Scene, q, stance, grip: float, force=None) -> dict[str, floa
     contacts, limits = scale_limits(
         scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
     )
-    ratios = {}
-    for method in METHODS:
-        try:
-            ratios[method] = evaluate(
-                contacts,
-                scene.center_of_mass(q),
-                scene.robot.mass,
-                method=method,
-                effector_limits=limits,
-                gravity=(0.0, 0.0, -GRAVITY),
-                external_wrench=wrench,
-            ).strength_ratio
-        except TooManyVerticesError:
-            ratios[method] = math.nan  # refused: counted apart
-    return ratios
+    com = scene.center_of_mass(q)
+    return {m: strength_ratio(contacts, limits, com, scene.robot.mass, m, wrench) for m in METHODS}
 
 
 def ladder_poses(scene: Scene, config: AccuracyConfig, progress: Progress):

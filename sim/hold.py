@@ -19,6 +19,7 @@ from scenes import GRAVITY, Ground, Scene, Stance
 from sim.engine_contacts import effector_limits, to_contacts
 from sim.limits import scale_limits
 from sim.physics import Simulation
+from sim.predict import ratio_json
 from sim.settings import SimSettings
 from stability import StabilityInputError, evaluate
 
@@ -93,7 +94,7 @@ class HoldResult:
                 {
                     "time": s.time,
                     "drift": s.drift,
-                    "strength_ratio": _ratio_json(s.strength_ratio),
+                    "strength_ratio": ratio_json(s.strength_ratio),
                     "touching": list(s.touching),
                     "normal_force": s.normal_force,
                     "contact_points": s.contact_points,
@@ -101,13 +102,6 @@ class HoldResult:
                 for s in self.samples
             ],
         }
-
-
-def _ratio_json(ratio: float):
-    """A strength ratio as JSON: a number, "inf" (unsupportable), or None (not evaluated)."""
-    if math.isnan(ratio):
-        return None
-    return ratio if math.isfinite(ratio) else "inf"
 
 
 def _hold_objects(scene: Scene, stance: Stance) -> dict[str, str]:

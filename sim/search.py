@@ -31,4 +31,3 @@ def bisect(
         else:
             high = middle
     return low, high
-

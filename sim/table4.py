@@ -22,10 +22,10 @@ from sim.errors import SimError
 from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.physics import Simulation
+from sim.predict import strength_ratio
 from sim.report import Progress, Report, markdown_table, no_progress
 from sim.search import bisect
 from sim.settings import SimSettings
-from stability import TooManyVerticesError, evaluate
 
 logger = logging.getLogger(__name__)
 
@@ -48,21 +48,6 @@ TABLE_IV_ROWS = [
     (3.0, 9.0),
 ]
 TABLE_IV_PAPER = [False, False, False, False, False, False, True, True, True]
-
-
-def _ratio(contacts, limits, com, mass, method, wrench):
-    try:
-        return evaluate(
-            contacts,
-            com,
-            mass,
-            method=method,
-            effector_limits=limits,
-            gravity=(0.0, 0.0, -GRAVITY),
-            external_wrench=wrench,
-        ).strength_ratio
-    except TooManyVerticesError:
-        return math.nan
 
 
 def four_point_pose(scene: Scene, candidates: int):
@@ -146,7 +131,8 @@ def run_table4(
     wrench = external_wrench(force, q[:3], com)
     physical = {
         source: {
-            m: _ratio(c, lim, com, mass, m, wrench) for m in ("lp", "hull", "minkowski", "cone")
+            m: strength_ratio(c, lim, com, mass, m, wrench)
+            for m in ("lp", "hull", "minkowski", "cone")
         }
         for source, (c, lim) in {
             "scene": (contacts, limits),
@@ -162,15 +148,15 @@ def run_table4(
             {
                 "foot_scale": foot,
                 "finger_scale": finger,
-                "hull": _ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0,
-                "lp": _ratio(scaled, scaled_limits, com, mass, "lp", wrench) <= 1.0,
+                "hull": strength_ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0,
+                "lp": strength_ratio(scaled, scaled_limits, com, mass, "lp", wrench) <= 1.0,
                 "paper_hull": paper,
             }
         )
 
     def hull_supports(finger: float) -> bool:
         scaled, scaled_limits = scale_limits(contacts, limits, finger=finger)
-        return _ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0
+        return strength_ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0
 
     first_finger = bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
     progress(expected, expected, "table4: estimators")
