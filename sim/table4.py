@@ -34,7 +34,7 @@ STANCE = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
 #: over the rungs, so under gravity alone its four-point pose holds with almost no grip (the
 #: palms pull by their normal force); this load, like leaning out on a rope, makes the grip
 #: matter as it did for the paper's robot.
-LOAD = (-0.3, 0.0, 0.6)
+LOAD = (-0.4, 0.0, 0.5)
 #: The paper's Table IV rows: (foot scale, finger scale); None = foot limits unscaled.
 TABLE_IV_ROWS = [
     (None, 1.0),
@@ -50,8 +50,8 @@ TABLE_IV_ROWS = [
 TABLE_IV_PAPER = [False, False, False, False, False, False, True, True, True]
 
 
-def four_point_pose(scene: Scene, candidates: int):
-    """The best accepted IK candidate of the four-point stance."""
+def four_point_poses(scene: Scene, candidates: int) -> list:
+    """The accepted IK candidates of the four-point stance, best first."""
     from ik import StanceSolver
 
     stance = scene.parse_stance(STANCE)
@@ -60,7 +60,7 @@ def four_point_pose(scene: Scene, candidates: int):
     if not accepted:
         reason = solutions[0].reason if solutions else "the IK returned no candidate"
         raise SimError(f"no accepted IK candidate for {STANCE}: {reason}")
-    return accepted[0]
+    return accepted
 
 
 def run_table4(
@@ -73,11 +73,31 @@ def run_table4(
     """Run the experiment; ``load`` is the force on the pelvis as a fraction of m g."""
     settings = SimSettings(hold_time=1.0 if quick else 2.0)
     tolerance = 0.2 if quick else 0.05  # relative bracket on the torque
-    solution = four_point_pose(scene, 1 if quick else 4)
+    nominal = scene.robot.limbs["left_hand"].finger_torque
+    force = np.asarray(load, dtype=float) * scene.robot.mass * GRAVITY
+    # The best-ranked candidate that PyBullet holds under the load at the robot file's torque
+    # (the search below starts from there).
+    rejected = []
+    for candidate in four_point_poses(scene, 1 if quick else 4):
+        check = hold_pose(
+            scene,
+            candidate.q,
+            candidate.stance,
+            settings=settings,
+            evaluate_online=False,
+            external_force=force,
+        )
+        if check.held:
+            solution = candidate
+            break
+        rejected.append(check.reason)
+    else:
+        raise SimError(
+            f"no accepted {STANCE} candidate holds under a load of {list(load)} m g at the "
+            f"robot file's finger torque ({nominal} N m): {'; '.join(rejected)}"
+        )
     stance = solution.stance
     q = solution.q
-    nominal = scene.robot.limbs["left_hand"].finger_torque
-    force = np.asarray(load, dtype=float) * solution.mass * GRAVITY
     unloaded = hold_pose(
         scene, q, stance, settings=settings, finger_torque=0.02 * nominal, evaluate_online=False
     )
@@ -163,6 +183,7 @@ def run_table4(
     data = {
         "stance": STANCE,
         "load": list(load),
+        "candidates_rejected": rejected,
         "unloaded_at_2_percent": {"held": unloaded.held, "reason": unloaded.reason},
         "posture": solution.posture.to_dict(),
         "com": solution.com.tolist(),
@@ -214,7 +235,13 @@ def _markdown(data: dict) -> str:
             f"grasp heights {grasps}, feet {fmt(posture['foot_spacing'])} m apart, "
             f"palm yaw {yaws}.",
             "",
-            "Under gravity alone, at 2 % of the finger torque, PyBullet says: "
+            (
+                f"{len(data['candidates_rejected'])} better-ranked IK candidate(s) fell under the "
+                "load even at the robot file's torque and were skipped. "
+                if data["candidates_rejected"]
+                else ""
+            )
+            + "Under gravity alone, at 2 % of the finger torque, PyBullet says: "
             f"{data['unloaded_at_2_percent']['reason']}. "
             f"With a load of {data['load']} m g on the pelvis (x backwards, z up), "
             f"PyBullet holds the pose with {data['least_finger_torque']:.3f} N m per finger joint"
