@@ -15,13 +15,13 @@ import os
 import tempfile
 from pathlib import Path
 
-import coal
 import numpy as np
 import pinocchio as pin
 import placo
 
 from ik.errors import IKSolverError
 from scenes import Scene, Stance, cylinders_to_capsules
+from scenes.collision import local_half_extents
 
 logger = logging.getLogger(__name__)
 
@@ -42,19 +42,6 @@ def _captured_stderr():
             text = sink.read().decode(errors="replace").strip()
             if text:
                 logger.debug("placo: %s", text)
-
-
-def _half_extents(geometry) -> np.ndarray:
-    """Half extents of a primitive's bounding box in its own frame, shape (3,) [m]."""
-    if isinstance(geometry, coal.Box):
-        return np.asarray(geometry.halfSide, dtype=float)
-    if isinstance(geometry, coal.Sphere):
-        return np.full(3, geometry.radius)
-    if isinstance(geometry, coal.Capsule):
-        return np.array([geometry.radius, geometry.radius, geometry.halfLength + geometry.radius])
-    if isinstance(geometry, coal.Cylinder):
-        return np.array([geometry.radius, geometry.radius, geometry.halfLength])
-    raise IKSolverError(f"unsupported collision geometry {type(geometry).__name__}")
 
 
 class PlacoRobot:
@@ -96,7 +83,7 @@ class PlacoRobot:
             model.addGeometryObject(
                 pin.GeometryObject(item.name, 0, 0, item.placement, item.geometry)
             )
-        self._half = np.array([_half_extents(g.geometry) for g in model.geometryObjects])
+        self._half = np.array([local_half_extents(g.geometry) for g in model.geometryObjects])
         self._geometry_model = model
         self._data = scene.model.createData()
         self._gdata = pin.GeometryData(scene_geometry)

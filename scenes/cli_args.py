@@ -7,16 +7,24 @@ import argparse
 from scenes.config import DEFAULT_PRESET, preset_names
 
 
-def add_scene_arguments(parser: argparse.ArgumentParser, *, positional: bool = False) -> None:
+def add_scene_arguments(
+    parser: argparse.ArgumentParser,
+    *,
+    positional: bool = False,
+    default: str | None = DEFAULT_PRESET,
+    default_help: str | None = None,
+) -> None:
     """Add the scene option (``--scene``, or a positional ``scene`` if ``positional``) and
-    the repeatable ``--set KEY=VALUE``."""
+    the repeatable ``--set KEY=VALUE``; ``default`` None lets the command choose, described
+    by ``default_help``."""
     help_text = (
-        f"scene file or preset name ({', '.join(preset_names())}; default {DEFAULT_PRESET})"
+        f"scene file or preset name ({', '.join(preset_names())}; default "
+        f"{default_help or default})"
     )
     if positional:
-        parser.add_argument("scene", nargs="?", default=DEFAULT_PRESET, help=help_text)
+        parser.add_argument("scene", nargs="?", default=default, help=help_text)
     else:
-        parser.add_argument("--scene", default=DEFAULT_PRESET, metavar="FILE", help=help_text)
+        parser.add_argument("--scene", default=default, metavar="FILE", help=help_text)
     parser.add_argument(
         "--set",
         dest="overrides",

@@ -20,7 +20,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from scenes.errors import UnknownFrameError
+from scenes.errors import ScenesError, UnknownFrameError
 from scenes.robot import Robot
 from scenes.world import World
 
@@ -76,7 +76,7 @@ class CollisionChecker:
         self._pair_first = np.array([cp.first for cp in self.geometry_model.collisionPairs])
         self._pair_second = np.array([cp.second for cp in self.geometry_model.collisionPairs])
         self._half_extents = np.array(
-            [_local_half_extents(g.geometry) for g in self.geometry_model.geometryObjects]
+            [local_half_extents(g.geometry) for g in self.geometry_model.geometryObjects]
         )
         self._active = np.ones(len(self._pair_first), dtype=bool)
         self._active_key: frozenset | None = None
@@ -257,7 +257,7 @@ class CollisionChecker:
         return best
 
 
-def _local_half_extents(geometry: coal.CollisionGeometry) -> np.ndarray:
+def local_half_extents(geometry: coal.CollisionGeometry) -> np.ndarray:
     """Half extents of a primitive's bounding box in its own frame, shape (3,) [m]."""
     if isinstance(geometry, coal.Box):
         return np.asarray(geometry.halfSide, dtype=float)
@@ -267,7 +267,10 @@ def _local_half_extents(geometry: coal.CollisionGeometry) -> np.ndarray:
         return np.array([geometry.radius, geometry.radius, geometry.halfLength + geometry.radius])
     if isinstance(geometry, coal.Cylinder):
         return np.array([geometry.radius, geometry.radius, geometry.halfLength])
-    raise TypeError(f"unsupported geometry {type(geometry).__name__}")
+    raise ScenesError(
+        f"unsupported collision geometry {type(geometry).__name__}; rung's scenes use boxes, "
+        "spheres, capsules and cylinders"
+    )
 
 
 def _transform(placement: pin.SE3) -> coal.Transform3s:

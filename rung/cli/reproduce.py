@@ -8,7 +8,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from scenes import Scene
+from scenes import Scene, add_scene_arguments
 from sim.experiments import EXPERIMENTS, get_experiment
 
 
@@ -25,17 +25,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("name", help=f"one of: {', '.join(EXPERIMENTS)}, all")
     parser.add_argument("--quick", action="store_true", help="a small, fast version")
     parser.add_argument("--out", default="out", help="output folder (default: out)")
-    parser.add_argument(
-        "--scene", default=None, help="scene file or preset (default: the experiment's own)"
-    )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene field (repeatable)",
-    )
+    add_scene_arguments(parser, default=None, default_help="the experiment's own")
     parser.set_defaults(func=run)
 
 
