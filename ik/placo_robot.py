@@ -21,7 +21,7 @@ import placo
 
 from ik.errors import IKSolverError
 from scenes import Scene, Stance, cylinders_to_capsules
-from scenes.collision import local_half_extents
+from scenes.collision import boxes_overlap, local_half_extents
 
 logger = logging.getLogger(__name__)
 
@@ -112,17 +112,7 @@ class PlacoRobot:
         pairs = self.checked_geometry_pairs(stance)
         scene_geometry = self.scene.geometry_model
         pin.updateGeometryPlacements(self.scene.model, self._data, scene_geometry, self._gdata, q)
-        n = scene_geometry.ngeoms
-        rotations = np.empty((n, 3, 3))
-        centres = np.empty((n, 3))
-        for k in range(n):
-            placement = self._gdata.oMg[k]
-            rotations[k] = placement.rotation
-            centres[k] = placement.translation
-        half = np.einsum("kij,kj->ki", np.abs(rotations), self._half) + 0.5 * reach
-        first, second = pairs[:, 0], pairs[:, 1]
-        near = np.all(np.abs(centres[first] - centres[second]) <= half[first] + half[second],
-                      axis=1)
+        near = boxes_overlap(self._gdata, self._half, pairs[:, 0], pairs[:, 1], reach)
         model = self._geometry_model
         model.removeAllCollisionPairs()
         for i, j in pairs[near]:

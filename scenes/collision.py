@@ -207,17 +207,8 @@ class CollisionChecker:
         self._set_margin(margin)
         pin.updateGeometryPlacements(self.model, self.data, self.geometry_model,
                                      self.geometry_data, q)
-        n = self.geometry_model.ngeoms
-        rotations = np.empty((n, 3, 3))
-        centres = np.empty((n, 3))
-        for k in range(n):
-            placement = self.geometry_data.oMg[k]
-            rotations[k] = placement.rotation
-            centres[k] = placement.translation
-        half = np.einsum("kij,kj->ki", np.abs(rotations), self._half_extents) + 0.5 * margin
         first, second = self._pair_first, self._pair_second
-        overlap = np.all(np.abs(centres[first] - centres[second]) <= half[first] + half[second],
-                         axis=1)
+        overlap = boxes_overlap(self.geometry_data, self._half_extents, first, second, margin)
         candidates = np.flatnonzero(overlap & self._active)
         objects = self.geometry_model.geometryObjects
         found: dict[tuple[str, str], Collision] = {}
@@ -255,6 +246,36 @@ class CollisionChecker:
                 )
                 best = min(best, float(value))
         return best
+
+
+def boxes_overlap(
+    geometry_data: pin.GeometryData,
+    half_extents: np.ndarray,
+    first: np.ndarray,
+    second: np.ndarray,
+    inflate: float,
+) -> np.ndarray:
+    """Whether the world-aligned bounding boxes of geometry pairs overlap.
+
+    Args:
+        geometry_data: Placements, already updated for the configuration.
+        half_extents: Each geometry's local half extents, shape (n, 3) [m].
+        first: First geometry index of each pair, shape (p,).
+        second: Second geometry index of each pair, shape (p,).
+        inflate: Total growth of each pair's gap test [m] (half added to each box).
+
+    Returns:
+        Bool array of shape (p,).
+    """
+    n = len(half_extents)
+    rotations = np.empty((n, 3, 3))
+    centres = np.empty((n, 3))
+    for k in range(n):
+        placement = geometry_data.oMg[k]
+        rotations[k] = placement.rotation
+        centres[k] = placement.translation
+    half = np.einsum("kij,kj->ki", np.abs(rotations), half_extents) + 0.5 * inflate
+    return np.all(np.abs(centres[first] - centres[second]) <= half[first] + half[second], axis=1)
 
 
 def local_half_extents(geometry: coal.CollisionGeometry) -> np.ndarray:
