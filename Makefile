@@ -1,15 +1,18 @@
-# Two entry points: `make demo` and `make test`. Both create .venv and install the pinned stack.
+# Two entry points: `make demo` and `make test`. Both create .venv and install the pinned stack
+# (ranges in pyproject.toml, exact versions in constraints.txt).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# SLOW=1 (set by .ci/run) also runs the slow physics, planning and browser tests
+SLOW ?= 0
 
 .PHONY: demo test lint bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip==25.3
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 DEMO_STANCE := left_hand=6,right_hand=6,left_foot=2,right_foot=2
@@ -22,7 +25,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check .
+ifeq ($(SLOW),1)
+	tools/install_chromium.sh
+	RUNG_SLOW=1 $(BIN)/python -m pytest
+else
 	$(BIN)/python -m pytest
+endif
 
 bench: $(STAMP)
 	$(BIN)/rung bench stability

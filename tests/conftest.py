@@ -1,10 +1,34 @@
-"""Session fixtures: scenes are expensive to build (about 1 s each), so tests share them."""
+"""Session fixtures: scenes are expensive to build (about 1 s each), so tests share them.
+
+Tests marked ``@pytest.mark.slow`` (physics, planning, a real browser) are skipped unless
+``--slow`` is given or ``RUNG_SLOW=1`` is set; CI sets it and runs them all.
+"""
 
 from __future__ import annotations
+
+import os
 
 import pytest
 
 from scenes import Robot, Scene
+
+
+def pytest_addoption(parser):
+    parser.addoption("--slow", action="store_true", default=False,
+                     help="also run tests marked slow (physics, planning, browser)")
+
+
+def _run_slow(config) -> bool:
+    return config.getoption("--slow") or os.environ.get("RUNG_SLOW", "") not in ("", "0")
+
+
+def pytest_collection_modifyitems(config, items):
+    if _run_slow(config):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --slow or RUNG_SLOW=1")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
 
 
 @pytest.fixture(scope="session")
