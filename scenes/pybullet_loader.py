@@ -3,6 +3,14 @@
 The caller owns the physics client: pass its id (``pybullet.connect(pybullet.DIRECT)``), or
 pass none and a new DIRECT client is connected for this scene; the default client is never
 used. Joints and links are mapped by name, never by index.
+
+Contact parameters: Bullet combines two bodies' friction coefficients by multiplying them
+(restitution too; rolling and spinning friction as rolling_a * friction_b + rolling_b *
+friction_a). Every robot link therefore gets lateral friction :data:`ROBOT_FRICTION` (1.0)
+and every world body the scene's coefficient, so each robot/world contact runs at exactly the
+scene's mu; rolling friction, spinning friction and restitution are 0 on both sides (rigid,
+non-bouncing point contacts, as the estimators assume). :func:`contact_friction` reads the
+combined values back from the engine.
 """
 
 from __future__ import annotations
@@ -23,8 +31,27 @@ from scenes.shapes import Shape
 logger = logging.getLogger(__name__)
 
 
+#: Lateral friction of every robot link [-]: 1.0, so a contact's combined (product)
+#: coefficient is the world body's, which is the scene's mu.
+ROBOT_FRICTION = 1.0
+
+
 class PybulletLoadError(ScenesError):
     """PyBullet refused the robot or a world shape."""
+
+
+def set_contact_dynamics(client: int, body: int, link: int, friction: float) -> None:
+    """Give one body's link lateral friction ``friction`` [-] and zero rolling friction,
+    spinning friction and restitution (see the module docstring)."""
+    pybullet.changeDynamics(
+        body,
+        link,
+        lateralFriction=float(friction),
+        rollingFriction=0.0,
+        spinningFriction=0.0,
+        restitution=0.0,
+        physicsClientId=client,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,6 +141,8 @@ def load_pybullet(scene: Scene, *, client: int | None = None, q=None) -> Pybulle
             # no motors holding the joints: the caller chooses the control mode
             pybullet.setJointMotorControl2(robot, index, pybullet.VELOCITY_CONTROL, force=0.0,
                                            physicsClientId=client)
+    for index in links.values():
+        set_contact_dynamics(client, robot, index, ROBOT_FRICTION)
     dynamics = pybullet.getDynamicsInfo(robot, -1, physicsClientId=client)
     T_base_inertial = _pose(dynamics[3], dynamics[4])
     T_base_inertial.setflags(write=False)
@@ -135,12 +164,37 @@ def load_pybullet(scene: Scene, *, client: int | None = None, q=None) -> Pybulle
         friction = scene.config.friction.ground if item.kind == "ground" else (
             scene.config.friction.rungs
         )
-        pybullet.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
+        set_contact_dynamics(client, body, -1, friction / ROBOT_FRICTION)
         world[item.name] = body
     loaded = PybulletScene(client, robot, world, joints, links, T_base_inertial, owns)
     set_configuration(loaded, scene, scene.standing_configuration() if q is None else q)
     logger.info("loaded scene %s into PyBullet client %d", scene.name, client)
     return loaded
+
+
+def contact_friction(loaded: PybulletScene) -> dict[str, dict[str, float]]:
+    """The engine's combined contact parameters of the robot against each world object, read
+    back with ``getDynamicsInfo``.
+
+    Returns:
+        World object name -> {"lateral", "rolling", "spinning", "restitution"}: the largest
+        combined value over the robot's links (equal on every link when loaded here) [-].
+    """
+    def info(body: int, link: int) -> tuple[float, float, float, float]:
+        d = pybullet.getDynamicsInfo(body, link, physicsClientId=loaded.client)
+        return d[1], d[6], d[7], d[5]  # lateral, rolling, spinning friction, restitution
+
+    robot = [info(loaded.robot, index) for index in loaded.links.values()]
+    combined = {}
+    for name, body in loaded.world.items():
+        lateral_w, rolling_w, spinning_w, restitution_w = info(body, -1)
+        combined[name] = {
+            "lateral": max(lat * lateral_w for lat, _, _, _ in robot),
+            "rolling": max(rol * lateral_w + rolling_w * lat for lat, rol, _, _ in robot),
+            "spinning": max(spi * lateral_w + spinning_w * lat for lat, _, spi, _ in robot),
+            "restitution": max(res * restitution_w for _, _, _, res in robot),
+        }
+    return combined
 
 
 def set_configuration(loaded: PybulletScene, scene: Scene, q) -> None:
