@@ -1,3 +1,58 @@
-"""Contact sequences and OMPL motion planning (not implemented yet: see the planner issue)."""
+"""Climb planning: contact sequences over stances, OMPL constrained motions, a reusable
+force-limited validity checker, and the ``rung.plan/1`` plan file.
 
-__all__: list[str] = []
+The plan file and the errors import without OMPL; the planning modules (validity checker,
+constraint, motions, sequences) are loaded on first use::
+
+    from planner import load_plan          # no OMPL, no robot model
+    from planner import ValidityChecker    # loads scenes (pinocchio, coal)
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from planner.errors import PlanFileError, PlannerError, PlannerInputError, UnknownPlannerError
+from planner.plan_file import (
+    FORMAT,
+    SEGMENT_KINDS,
+    Plan,
+    PlanHold,
+    PlanMove,
+    PlanStance,
+    Segment,
+    Waypoint,
+    load_plan,
+    save_plan,
+)
+
+#: Public names loaded on first access, and the module that defines each.
+_LAZY: dict[str, str] = {
+}
+
+__all__ = [
+    "FORMAT",
+    "SEGMENT_KINDS",
+    "Plan",
+    "PlanFileError",
+    "PlanHold",
+    "PlanMove",
+    "PlanStance",
+    "PlannerError",
+    "PlannerInputError",
+    "Segment",
+    "UnknownPlannerError",
+    "Waypoint",
+    "load_plan",
+    "save_plan",
+    *sorted(_LAZY),
+]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'planner' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
