@@ -8,11 +8,13 @@ and link poses built here. Start with :meth:`Scene.load`::
     stance = scene.parse_stance("left_hand=6,right_hand=6,left_foot=2,right_foot=2")
     scene.is_collision_free(q, stance=stance)
     contacts = scene.contacts(q, stance)
-    limits = scene.effector_limits(stance)
+    limits = scene.effector_limits(stance)            # plain names -> caps [N], for stability
+    checker = scene.prepared_checker(stance)          # keep it: one prepared whitelist
+    checker.is_collision_free(q, margin=0.005)
 """
 
 from scenes.cli_args import add_scene_arguments, load_scene_from_args
-from scenes.collision import Collision, CollisionChecker
+from scenes.collision import Collision, CollisionChecker, PreparedChecker
 from scenes.config import (
     CageConfig,
     ContactsConfig,
@@ -27,6 +29,7 @@ from scenes.config import (
     parse_override,
     preset_names,
 )
+from scenes.contacts import ContactExtractor
 from scenes.errors import (
     ConfigurationError,
     ContactExtractionError,
@@ -35,6 +38,14 @@ from scenes.errors import (
     ScenesError,
     StanceError,
     UnknownFrameError,
+)
+from scenes.force_limits import (
+    BODY_PREFIX,
+    Effector,
+    EffectorError,
+    ForceLimits,
+    GripLimits,
+    Part,
 )
 from scenes.holds import Ground, Rung
 from scenes.humanoid import HumanoidParameters, humanoid_urdf
@@ -46,6 +57,7 @@ from scenes.stance import OnGround, OnRung, Stance
 from scenes.world import World, WorldObject, build_world
 
 __all__ = [
+    "BODY_PREFIX",
     "FINGERS_SUFFIX",
     "GRAVITY",
     "LIMBS",
@@ -54,8 +66,13 @@ __all__ = [
     "CollisionChecker",
     "ConfigurationError",
     "ContactExtractionError",
+    "ContactExtractor",
     "ContactsConfig",
+    "Effector",
+    "EffectorError",
+    "ForceLimits",
     "FrictionConfig",
+    "GripLimits",
     "Ground",
     "GroundConfig",
     "HumanoidParameters",
@@ -64,6 +81,8 @@ __all__ = [
     "LimitsConfig",
     "OnGround",
     "OnRung",
+    "Part",
+    "PreparedChecker",
     "Robot",
     "RobotConfig",
     "RobotDescription",

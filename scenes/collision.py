@@ -4,8 +4,11 @@ All robot and world shapes live in one pinocchio GeometryModel (world objects on
 joint). The checked pairs are every robot geometry against every world object, plus robot
 pairs that are not neighbours (their links are not joined through links without geometry),
 not listed in the robot file's ``self_collision_ignore`` and not touching in the robot's zero
-configuration. A whitelist of (robot link, world object) pairs that may touch, built from a
-stance by :meth:`scenes.Scene.allowed_pairs`, switches pairs off for one query.
+configuration. A whitelist of (robot link, world object) pairs that may touch (built from a
+stance by :meth:`CollisionChecker.stance_pairs`) switches pairs off:
+:meth:`CollisionChecker.for_pairs` prepares it once (a :class:`PreparedChecker`, cached per
+whitelist), so switching between prepared whitelists costs one mask copy instead of
+rebuilding the active-pair mask.
 
 Signed distances follow coal 3: negative when penetrating [m].
 """
@@ -13,7 +16,8 @@ Signed distances follow coal 3: negative when penetrating [m].
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections import OrderedDict
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import coal
@@ -25,6 +29,9 @@ from scenes.robot import Robot
 from scenes.world import World
 
 logger = logging.getLogger(__name__)
+
+#: How many prepared whitelists a :class:`CollisionChecker` keeps (least recently used dropped).
+PREPARED_CACHE_SIZE = 256
 
 
 @dataclass(frozen=True)
@@ -78,11 +85,15 @@ class CollisionChecker:
         self._half_extents = np.array(
             [local_half_extents(g.geometry) for g in self.geometry_model.geometryObjects]
         )
+        self._geometries: dict[str, tuple[int, ...]] = {}
+        for index, name in enumerate(self.owner):
+            self._geometries[name] = self._geometries.get(name, ()) + (index,)
+        self._prepared: OrderedDict[frozenset, PreparedChecker] = OrderedDict()
+        self._applied: PreparedChecker | None = None
         self._active = np.ones(len(self._pair_first), dtype=bool)
-        self._active_key: frozenset | None = None
         self._margin: float | None = None
         self._set_margin(0.0)
-        self._set_allowed(frozenset())
+        self._apply(self.for_pairs(()))
 
     # -- pair selection ----------------------------------------------------------------------
 
@@ -151,27 +162,76 @@ class CollisionChecker:
 
     def geometries_of(self, name: str) -> list[int]:
         """Geometry indices of a robot link or a world object."""
-        indices = [k for k, owner in enumerate(self.owner) if owner == name]
-        if not indices:
+        indices = self._geometries.get(name)
+        if indices is None:
             raise UnknownFrameError(
                 f"no robot link with geometry or world object named {name!r}; world objects: "
                 f"{', '.join(self.world_names[:12])}{'...' if len(self.world_names) > 12 else ''}"
             )
-        return indices
+        return list(indices)
 
-    def _set_allowed(self, allowed: frozenset) -> None:
-        """Activate every pair except the (link, object) pairs in ``allowed``."""
-        if allowed == self._active_key:
-            return
+    def stance_pairs(
+        self, holds: Mapping[str, str], allow: Iterable[tuple[str, str]] = ()
+    ) -> frozenset[tuple[str, str]]:
+        """The (robot link, world object) pairs that may touch: each limb's contact links
+        with the world object it holds, plus the explicit ``allow`` pairs.
+
+        Args:
+            holds: Limb -> name of the world object it holds (``rung_3``, ``ground``).
+            allow: Extra (robot link, world object or robot link) pairs.
+
+        Raises:
+            UnknownFrameError: for a name that is neither a link with geometry nor an object.
+        """
+        pairs = set()
+        for link, item in allow:
+            link, item = str(link), str(item)
+            self.geometries_of(link)
+            self.geometries_of(item)
+            pairs.add((link, item))
+        for limb, item in holds.items():
+            self.geometries_of(item)
+            for link in self.robot.limbs[limb].contact_links:
+                if link in self._geometries:
+                    pairs.add((link, item))
+        return frozenset(pairs)
+
+    def for_pairs(self, allowed: Iterable[tuple[str, str]]) -> PreparedChecker:
+        """The checker with the pairs in ``allowed`` switched off, prepared once per whitelist.
+
+        The last :data:`PREPARED_CACHE_SIZE` whitelists are kept; a returned
+        :class:`PreparedChecker` stays valid after it leaves the cache.
+
+        Raises:
+            UnknownFrameError: for a name that is neither a link with geometry nor an object.
+        """
+        key = allowed if isinstance(allowed, frozenset) else frozenset(allowed)
+        prepared = self._prepared.get(key)
+        if prepared is not None:
+            self._prepared.move_to_end(key)
+            return prepared
         n = self.geometry_model.ngeoms
         matrix = np.ones((n, n), dtype=bool)
-        for link, item in allowed:
+        for link, item in key:
             for i in self.geometries_of(link):
                 for j in self.geometries_of(item):
                     matrix[min(i, j), max(i, j)] = False
-        self.geometry_data.setActiveCollisionPairs(self.geometry_model, matrix, True)
-        self._active = matrix[self._pair_first, self._pair_second]
-        self._active_key = allowed
+        matrix.setflags(write=False)
+        active = matrix[self._pair_first, self._pair_second]
+        active.setflags(write=False)
+        prepared = PreparedChecker(self, key, matrix, active)
+        self._prepared[key] = prepared
+        if len(self._prepared) > PREPARED_CACHE_SIZE:
+            self._prepared.popitem(last=False)
+        return prepared
+
+    def _apply(self, prepared: PreparedChecker) -> None:
+        """Make ``prepared``'s whitelist the active one (one copy of its mask)."""
+        if prepared is self._applied:
+            return
+        self.geometry_data.setActiveCollisionPairs(self.geometry_model, prepared.matrix, True)
+        self._active = prepared.active
+        self._applied = prepared
 
     def _set_margin(self, margin: float) -> None:
         if margin == self._margin:
@@ -190,20 +250,24 @@ class CollisionChecker:
         self, q: np.ndarray, *, allowed: Iterable[tuple[str, str]] = (), margin: float = 0.0
     ) -> bool:
         """True if no checked, non-allowed pair is closer than ``margin`` [m]."""
-        self._set_allowed(frozenset(allowed))
-        self._set_margin(margin)
-        return not pin.computeCollisions(self.model, self.data, self.broadphase, q, True)
+        return self.for_pairs(allowed).is_collision_free(q, margin=margin)
 
     def collisions(
         self, q: np.ndarray, *, allowed: Iterable[tuple[str, str]] = (), margin: float = 0.0
     ) -> list[Collision]:
-        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first.
+        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first (see
+        :meth:`PreparedChecker.collisions`)."""
+        return self.for_pairs(allowed).collisions(q, margin=margin)
 
-        Pairs whose world-aligned bounding boxes (inflated by the margin) overlap are checked
-        exactly with coal; the broadphase's own per-pair results are not read, since it leaves
-        the results of pairs it did not visit stale.
-        """
-        self._set_allowed(frozenset(allowed))
+    def _is_collision_free(self, prepared: PreparedChecker, q: np.ndarray, margin: float) -> bool:
+        self._apply(prepared)
+        self._set_margin(margin)
+        return not pin.computeCollisions(self.model, self.data, self.broadphase, q, True)
+
+    def _collisions(
+        self, prepared: PreparedChecker, q: np.ndarray, margin: float
+    ) -> list[Collision]:
+        self._apply(prepared)
         self._set_margin(margin)
         pin.updateGeometryPlacements(self.model, self.data, self.geometry_model,
                                      self.geometry_data, q)
@@ -246,6 +310,72 @@ class CollisionChecker:
                 )
                 best = min(best, float(value))
         return best
+
+
+class PreparedChecker:
+    """A :class:`CollisionChecker` with one whitelist prepared: get it from
+    :meth:`CollisionChecker.for_pairs` (or ``Scene.prepared_checker``), keep it, query it.
+
+    Queries share the checker's data (not thread-safe); switching between prepared whitelists
+    copies one mask, and a margin change resets the checker's security margins.
+
+    Attributes:
+        checker: The checker it belongs to.
+        allowed: The (robot link, world object or link) pairs switched off.
+        matrix: Per geometry pair (upper triangle), whether it is checked, shape (n, n).
+        active: Per collision pair of the geometry model, whether it is checked, shape (p,).
+    """
+
+    __slots__ = ("active", "allowed", "checker", "matrix")
+
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        allowed: frozenset[tuple[str, str]],
+        matrix: np.ndarray,
+        active: np.ndarray,
+    ) -> None:
+        self.checker = checker
+        self.allowed = allowed
+        self.matrix = matrix
+        self.active = active
+
+    def __repr__(self) -> str:
+        return f"PreparedChecker({len(self.allowed)} allowed pairs)"
+
+    def is_collision_free(self, q: np.ndarray, *, margin: float = 0.0) -> bool:
+        """True if no checked, non-allowed pair is closer than ``margin`` [m].
+
+        Args:
+            q: Configuration, shape (nq,).
+            margin: Clearance required [m], >= 0.
+        """
+        q = self.checker.robot.check_configuration(q)
+        return self.checker._is_collision_free(self, q, margin)
+
+    def collisions(self, q: np.ndarray, *, margin: float = 0.0) -> list[Collision]:
+        """Every checked, non-allowed pair closer than ``margin`` [m], deepest first.
+
+        Pairs whose world-aligned bounding boxes (inflated by the margin) overlap are checked
+        exactly with coal; the broadphase's own per-pair results are not read, since it leaves
+        the results of pairs it did not visit stale.
+        """
+        q = self.checker.robot.check_configuration(q)
+        return self.checker._collisions(self, q, margin)
+
+    def checked_pairs(self) -> list[tuple[str, str]]:
+        """The (robot link, world object or robot link) name pairs a query tests, without
+        repeats, in a fixed order (e.g. to hand an IK its collision pairs)."""
+        checker = self.checker
+        owner = checker.owner
+        pairs = []
+        seen = set()
+        for i, j in checker.self_pairs + checker.world_pairs:
+            pair = (owner[i], owner[j])
+            if pair not in self.allowed and pair not in seen:
+                seen.add(pair)
+                pairs.append(pair)
+        return pairs
 
 
 def boxes_overlap(

@@ -2,14 +2,23 @@
 
 Each function returns ``stability.Contact`` objects whose normals are the direction of the force
 the hold applies to the robot: the ground's upward normal, or the rung surface's outward radial
-direction at the contact point. Points lie on the hold's surface.
+direction at the contact point. Points lie on the hold's surface. :class:`ContactExtractor`
+applies them to a robot in a configuration (``Scene.contacts`` is its front door).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
 
+import coal
+import numpy as np
+import pinocchio as pin
+
+from scenes.errors import ContactExtractionError
+from scenes.force_limits import Effector, ForceLimits, Part
 from scenes.holds import Ground, Rung
+from scenes.robot import Robot
+from scenes.stance import Hold, Stance
 from stability import Contact
 
 
@@ -146,3 +155,107 @@ def capsule_rung_contact(
     radial = rung.radial(nearest)
     position = rung.centre + along * rung.axis + rung.radius * radial
     return Contact(position, radial, rung.mu, max_force, effector)
+
+
+class ContactExtractor:
+    """The contact points of a robot's limbs on their holds, capped by its force limits.
+
+    Owns a pinocchio Data and a GeometryData of the robot's collision model; each call writes
+    them, so use one extractor per thread.
+
+    Args:
+        robot: The robot.
+        force_limits: Caps for each point (palm, sole, phalanx).
+        tolerance: Largest gap between a limb's point and its hold's surface that still counts
+            as touching [m].
+    """
+
+    def __init__(self, robot: Robot, force_limits: ForceLimits, *, tolerance: float) -> None:
+        self.robot = robot
+        self.force_limits = force_limits
+        self.tolerance = float(tolerance)
+        self._data = robot.model.createData()
+        self._geometry_data = pin.GeometryData(robot.collision_model)
+        objects = robot.collision_model.geometryObjects
+        # per hand: each phalanx capsule (or cylinder) as (geometry index, radius, half length)
+        self._phalanges: dict[str, list[tuple[int, float, float]]] = {}
+        for name, limb in robot.limbs.items():
+            shapes = []
+            for finger in limb.finger_links:
+                for link in finger:
+                    for index, geometry in enumerate(objects):
+                        shape = geometry.geometry
+                        if robot.geometry_link(index) == link and isinstance(
+                            shape, (coal.Capsule, coal.Cylinder)
+                        ):
+                            shapes.append((index, float(shape.radius), float(shape.halfLength)))
+            self._phalanges[name] = shapes
+        self._pad_frames = {name: robot.frame_id(limb.pad_frame)
+                            for name, limb in robot.limbs.items()}
+        # per limb: its pad's effector, and for a hand its fingers' effector
+        self._pads = {name: Effector.of_limb(name) for name in robot.limbs}
+        self._fingers = {name: Effector(name, Part.FINGERS)
+                         for name, pad in self._pads.items() if pad.part is Part.PALM}
+
+    def contacts(
+        self, q: np.ndarray, stance: Stance, hold_of: Callable[[Hold], Rung | Ground]
+    ) -> list[Contact]:
+        """Contact points of every limb on its hold, for ``stance`` in configuration ``q``.
+
+        Feet and pads on the ground give the pad corners; a pad on a rung gives the ends of
+        the rung's line on the pad; a hand on a rung adds one point per phalanx touching it.
+        Phalanx points belong to the hand's FINGERS effector, the others to the limb's PALM
+        or SOLE, each capped at that effector's :meth:`ForceLimits.point_cap`.
+
+        Args:
+            q: A checked configuration, shape (nq,).
+            stance: The limbs' holds.
+            hold_of: The scene's hold object for a stance entry.
+
+        Raises:
+            ContactExtractionError: if a limb with a hold has no point within the tolerance.
+        """
+        model = self.robot.model
+        pin.framesForwardKinematics(model, self._data, q)
+        pin.updateGeometryPlacements(model, self._data, self.robot.collision_model,
+                                     self._geometry_data, q)
+        limits = self.force_limits
+        tolerance = self.tolerance
+        result: list[Contact] = []
+        for limb_name, hold in stance.items():
+            limb = self.robot.limbs[limb_name]
+            target = hold_of(hold)
+            T_world_pad = self._data.oMf[self._pad_frames[limb_name]].homogeneous
+            pad = self._pads[limb_name]
+            pad_cap = limits.point_cap(pad)
+            if isinstance(target, Ground):
+                found = pad_ground_contacts(T_world_pad, limb.pad_size, target,
+                                            tolerance=tolerance, max_force=pad_cap,
+                                            effector=pad.name)
+            else:
+                found = pad_rung_contacts(T_world_pad, limb.pad_size, target,
+                                          tolerance=tolerance, max_force=pad_cap,
+                                          effector=pad.name)
+                if pad.part is Part.PALM:
+                    found += self._finger_contacts(limb_name, target)
+            if not found:
+                raise ContactExtractionError(
+                    f"{limb_name} is assigned to {hold} but no point of it is within "
+                    f"contacts.tolerance = {tolerance} m of {target.name}"
+                )
+            result.extend(found)
+        return result
+
+    def _finger_contacts(self, hand: str, rung: Rung) -> list[Contact]:
+        fingers = self._fingers[hand]
+        cap = self.force_limits.point_cap(fingers)
+        contacts = []
+        for index, radius, half in self._phalanges[hand]:
+            placement = self._geometry_data.oMg[index]
+            a = placement.act(np.array([0.0, 0.0, half]))
+            b = placement.act(np.array([0.0, 0.0, -half]))
+            contact = capsule_rung_contact(a, b, radius, rung, tolerance=self.tolerance,
+                                           max_force=cap, effector=fingers.name)
+            if contact is not None:
+                contacts.append(contact)
+        return contacts

@@ -1,4 +1,9 @@
-"""The Scene: robot model, world, holds, collision queries and contact extraction."""
+"""The Scene: a robot in a world of holds, its force limits, collision queries and contacts.
+
+The Scene loads and composes; the policies live in their own modules: force limits in
+:mod:`scenes.force_limits`, contact extraction in :mod:`scenes.contacts`, collision whitelists in
+:mod:`scenes.collision`.
+"""
 
 from __future__ import annotations
 
@@ -6,18 +11,18 @@ import math
 from collections.abc import Iterable
 from pathlib import Path
 
-import coal
 import numpy as np
 import pinocchio as pin
 
-from scenes.collision import Collision, CollisionChecker
+from scenes.collision import Collision, CollisionChecker, PreparedChecker
 from scenes.config import DEFAULT_PRESET, SceneConfig, load_scene_config
-from scenes.contacts import capsule_rung_contact, pad_ground_contacts, pad_rung_contacts
-from scenes.errors import (
-    ContactExtractionError,
-    RobotFileError,
-    SceneConfigError,
-    StanceError,
+from scenes.contacts import ContactExtractor
+from scenes.errors import RobotFileError, SceneConfigError, StanceError
+from scenes.force_limits import (  # noqa: F401  (FINGERS_SUFFIX, finger_effector: re-exported)
+    FINGERS_SUFFIX,
+    Effector,
+    ForceLimits,
+    finger_effector,
 )
 from scenes.holds import Ground, Rung
 from scenes.robot import Robot
@@ -28,13 +33,8 @@ from stability import Contact
 
 #: Standard gravity [m/s^2].
 GRAVITY = 9.80665
-#: A hand's finger contacts form an effector of their own, named ``<hand>_fingers``.
-FINGERS_SUFFIX = "_fingers"
-
-
-def finger_effector(hand: str) -> str:
-    """The effector name of a hand's finger contacts (``left_hand`` -> ``left_hand_fingers``)."""
-    return hand + FINGERS_SUFFIX
+#: How many (stance, allow) whitelists a Scene remembers.
+_WHITELIST_CACHE_SIZE = 256
 
 
 class Scene:
@@ -48,7 +48,8 @@ class Scene:
         source: The scene file (None when built from a config in code).
         robot: The robot (pinocchio model, robot-only collision model, limbs).
         world: World objects, rungs and ground.
-        collision: The collision checker (combined GeometryModel, broadphase).
+        collision: The collision checker (combined GeometryModel, broadphase, whitelists).
+        force_limits: The robot's contact force limits in this scene.
     """
 
     def __init__(self, config: SceneConfig, *, source: Path | None = None) -> None:
@@ -67,27 +68,14 @@ class Scene:
         self.world: World = build_world(config, source=label)
         self.collision = CollisionChecker(self.robot, self.world)
         self.data = self.robot.model.createData()
-        self._robot_gdata = pin.GeometryData(self.robot.collision_model)
-        self._allowed_cache: dict = {}
-        # per link: its capsules (and cylinders), the phalanges' contact shapes
-        self._capsules: dict[str, list[int]] = {}
-        for index, geometry in enumerate(self.robot.collision_model.geometryObjects):
-            if isinstance(geometry.geometry, (coal.Capsule, coal.Cylinder)):
-                self._capsules.setdefault(self.robot.geometry_link(index), []).append(index)
-        weight = self.robot.mass * GRAVITY
-        self._foot_limit = config.limits.foot_weight_factor * weight
-        self._palm_limit = config.limits.palm_weight_factor * weight
-        self._hand_limits = {}
-        for limb in ("left_hand", "right_hand"):
-            limit = config.limits.hand_max_force
-            if limit is None:
-                limit = self.robot.limbs[limb].pull_capacity
-            if not limit > 0:
-                raise SceneConfigError(
-                    f"{label}: limits.hand_max_force is unset and {limb} has no fingers: "
-                    "expected a hand force cap [N]"
-                )
-            self._hand_limits[limb] = limit
+        self._whitelists: dict[tuple, PreparedChecker] = {}
+        try:
+            self._force_limits = ForceLimits.build(config.limits, self.robot, gravity=GRAVITY)
+        except SceneConfigError as error:
+            raise SceneConfigError(f"{label}: {error}") from error
+        self._contacts = ContactExtractor(
+            self.robot, self._force_limits, tolerance=config.contacts.tolerance
+        )
 
     @classmethod
     def load(cls, name_or_path: str | Path = DEFAULT_PRESET, overrides=()) -> Scene:
@@ -109,6 +97,12 @@ class Scene:
     @property
     def name(self) -> str:
         return self.config.name
+
+    @property
+    def force_limits(self) -> ForceLimits:
+        """The robot's contact force limits in this scene (built once from ``[limits]`` and
+        the robot file)."""
+        return self._force_limits
 
     @property
     def rungs(self) -> tuple[Rung, ...]:
@@ -198,47 +192,43 @@ class Scene:
         q[:3] = (x, y, -lowest)
         return q
 
-    # -- collisions --------------------------------------------------------------------------
+    # -- collisions ---------------------------------------------------------------------------
+
+    def prepared_checker(
+        self, stance: Stance | None = None, allow: Iterable[tuple[str, str]] = ()
+    ) -> PreparedChecker:
+        """The collision checker with ``stance``'s whitelist (and the ``allow`` pairs) prepared.
+
+        Keep it for repeated queries: its whitelist is built once, and switching between
+        prepared checkers costs one mask copy (:meth:`CollisionChecker.for_pairs`).
+        """
+        allow = tuple((str(link), str(item)) for link, item in allow)
+        key = (stance, allow)
+        prepared = self._whitelists.get(key)
+        if prepared is None:
+            holds = {}
+            if stance is not None:
+                for limb, hold in stance.items():
+                    target = self.hold(hold)
+                    holds[limb] = "ground" if isinstance(target, Ground) else target.name
+            prepared = self.collision.for_pairs(self.collision.stance_pairs(holds, allow))
+            if len(self._whitelists) < _WHITELIST_CACHE_SIZE:
+                self._whitelists[key] = prepared
+        return prepared
 
     def allowed_pairs(
         self, stance: Stance | None = None, allow: Iterable[tuple[str, str]] = ()
     ) -> frozenset[tuple[str, str]]:
         """(robot link, world object) pairs that may touch: each limb's contact links with the
         world object of its hold in ``stance``, plus the explicit ``allow`` pairs."""
-        allow = tuple((str(link), str(item)) for link, item in allow)
-        key = (stance, allow)
-        if key in self._allowed_cache:
-            return self._allowed_cache[key]
-        pairs = set()
-        for link, item in allow:
-            self.collision.geometries_of(link)
-            self.collision.geometries_of(item)
-            pairs.add((link, item))
-        if stance is not None:
-            for limb, hold in stance.items():
-                target = self.hold(hold)
-                name = "ground" if isinstance(target, Ground) else target.name
-                for link in self.robot.limbs[limb].contact_links:
-                    if link in self.collision.owner:
-                        pairs.add((link, name))
-        result = frozenset(pairs)
-        if len(self._allowed_cache) < 256:
-            self._allowed_cache[key] = result
-        return result
+        return self.prepared_checker(stance, allow).allowed
 
     def checked_pairs(
         self, stance: Stance | None = None, allow: Iterable[tuple[str, str]] = ()
     ) -> list[tuple[str, str]]:
         """The (robot link, world object or robot link) name pairs a check with this stance
         tests, without repeats, in a fixed order (e.g. to hand an IK its collision pairs)."""
-        allowed = self.allowed_pairs(stance, allow)
-        owner = self.collision.owner
-        pairs = []
-        for i, j in self.collision.self_pairs + self.collision.world_pairs:
-            pair = (owner[i], owner[j])
-            if pair not in allowed and pair not in pairs:
-                pairs.append(pair)
-        return pairs
+        return self.prepared_checker(stance, allow).checked_pairs()
 
     def is_collision_free(
         self,
@@ -250,10 +240,7 @@ class Scene:
     ) -> bool:
         """True if the robot touches neither the world nor itself, except the pairs allowed by
         ``stance`` and ``allow``, within ``margin`` [m]."""
-        q = self.robot.check_configuration(q)
-        return self.collision.is_collision_free(
-            q, allowed=self.allowed_pairs(stance, allow), margin=margin
-        )
+        return self.prepared_checker(stance, allow).is_collision_free(q, margin=margin)
 
     def collisions(
         self,
@@ -264,61 +251,47 @@ class Scene:
         margin: float = 0.0,
     ) -> list[Collision]:
         """Every pair closer than ``margin`` [m] except the allowed ones, deepest first."""
-        q = self.robot.check_configuration(q)
-        return self.collision.collisions(
-            q, allowed=self.allowed_pairs(stance, allow), margin=margin
-        )
+        return self.prepared_checker(stance, allow).collisions(q, margin=margin)
 
     def distance(self, q: np.ndarray, first: str, second: str) -> float:
         """Signed distance [m] between a robot link and a world object (or another link),
         negative when penetrating."""
         return self.collision.distance(self.robot.check_configuration(q), first, second)
 
-    # -- contacts ----------------------------------------------------------------------------
+    # -- force limits and contacts ---------------------------------------------------------
 
     def effector_force_limit(self, effector: str) -> float:
-        """Cap on an effector's total normal force [N].
+        """Cap on an effector's total normal force [N] (see :mod:`scenes.force_limits`).
 
         A foot: ``limits.foot_weight_factor`` m g. A hand is two effectors: its palm (the hand
         resting or pushing on a hold, limited by the arm: ``limits.palm_weight_factor`` m g)
         and its fingers, ``finger_effector(hand)`` (the grip, limited by the finger torque:
         ``limits.hand_max_force`` or Eq 7's n_f tau_f / L_f).
+
+        Raises:
+            StanceError: for an unknown effector or a ``body:<link>`` one (uncapped).
         """
-        limb = effector.removesuffix(FINGERS_SUFFIX)
-        spec = self._limb(limb)
-        if effector != limb:
-            if not spec.is_hand:
-                raise StanceError(f"effector {effector!r}: {limb} has no fingers")
-            return self._hand_limits[limb]
-        return self._palm_limit if spec.is_hand else self._foot_limit
+        parsed = Effector.parse(effector)
+        cap = self._force_limits.effector_cap(parsed)
+        if cap is None:
+            raise StanceError(f"effector {effector!r}: a body contact has no cap on its total")
+        return cap
 
     def limb_effectors(self, limb: str) -> tuple[str, ...]:
         """The effectors of a limb: the limb itself, and for a hand its fingers too."""
-        spec = self._limb(limb)
-        return (limb, finger_effector(limb)) if spec.is_hand else (limb,)
+        return tuple(e.name for e in self._force_limits.limb_effectors(limb))
 
     def point_force_limit(self, limb: str, link: str) -> float:
         """Cap on the normal force of one contact point on ``link`` of ``limb`` [N]: a
         phalanx tau_f / L_f, any other hand link ``limits.palm_weight_factor`` m g, a foot
         link the foot's limit."""
-        spec = self._limb(limb)
-        if any(link in finger for finger in spec.finger_links):
-            return spec.finger_force
-        return self._palm_limit if spec.is_hand else self._foot_limit
-
-    def _limb(self, limb: str):
-        if limb not in self.robot.limbs:
-            raise StanceError(f"unknown limb {limb!r}; valid limbs: {', '.join(LIMBS)}")
-        return self.robot.limbs[limb]
+        limits = self._force_limits
+        return limits.point_cap(limits.link_effector(link, limb))
 
     def effector_limits(self, stance: Stance) -> dict[str, float]:
         """Effector -> :meth:`effector_force_limit` for the limbs that hold something in
         ``stance`` (a hand contributes its palm and its fingers)."""
-        return {
-            effector: self.effector_force_limit(effector)
-            for limb, _ in stance.items()
-            for effector in self.limb_effectors(limb)
-        }
+        return self._force_limits.effector_limits(limb for limb, _ in stance.items())
 
     def contacts(self, q: np.ndarray, stance: Stance) -> list[Contact]:
         """Contact points of every limb on its hold, for ``stance`` in configuration ``q``.
@@ -329,7 +302,7 @@ class Scene:
         is capped at the foot limit (feet), ``limits.palm_weight_factor`` m g (palm points)
         or tau_f / L_f (phalanges). Phalanx contacts belong to the effector
         ``<hand>_fingers``, all others to their limb; :meth:`effector_limits` caps each
-        effector's total.
+        effector's total. See :class:`scenes.contacts.ContactExtractor`.
 
         Raises:
             ContactExtractionError: if a limb with a hold has no point within
@@ -337,54 +310,7 @@ class Scene:
         """
         q = self.robot.check_configuration(q)
         self.check_stance(stance)
-        pin.framesForwardKinematics(self.model, self.data, q)
-        pin.updateGeometryPlacements(self.model, self.data, self.robot.collision_model,
-                                     self._robot_gdata, q)
-        tolerance = self.config.contacts.tolerance
-        result: list[Contact] = []
-        for limb_name, hold in stance.items():
-            limb = self.robot.limbs[limb_name]
-            target = self.hold(hold)
-            T_world_pad = self.data.oMf[self.frame_id(limb.pad_frame)].homogeneous
-            pad_cap = self.point_force_limit(limb_name, limb.pad_frame)
-            if isinstance(target, Ground):
-                found = pad_ground_contacts(T_world_pad, limb.pad_size, target,
-                                            tolerance=tolerance, max_force=pad_cap,
-                                            effector=limb_name)
-            else:
-                found = pad_rung_contacts(T_world_pad, limb.pad_size, target,
-                                          tolerance=tolerance, max_force=pad_cap,
-                                          effector=limb_name)
-                found += self._finger_contacts(limb_name, target, tolerance)
-            if not found:
-                raise ContactExtractionError(
-                    f"{limb_name} is assigned to {hold} but no point of it is within "
-                    f"contacts.tolerance = {tolerance} m of {target.name}"
-                )
-            result.extend(found)
-        return result
-
-    def _finger_contacts(self, limb_name: str, rung: Rung, tolerance: float) -> list[Contact]:
-        limb = self.robot.limbs[limb_name]
-        contacts = []
-        geometry_data = self._robot_gdata
-        objects = self.robot.collision_model.geometryObjects
-        for finger in limb.finger_links:
-            for link in finger:
-                for index in self._capsules.get(link, []):
-                    geometry = objects[index].geometry
-                    placement = geometry_data.oMg[index]
-                    half = geometry.halfLength
-                    a = placement.act(np.array([0.0, 0.0, half]))
-                    b = placement.act(np.array([0.0, 0.0, -half]))
-                    contact = capsule_rung_contact(
-                        a, b, geometry.radius, rung, tolerance=tolerance,
-                        max_force=self.point_force_limit(limb_name, link),
-                        effector=finger_effector(limb_name),
-                    )
-                    if contact is not None:
-                        contacts.append(contact)
-        return contacts
+        return self._contacts.contacts(q, stance, self.hold)
 
     # -- summary -----------------------------------------------------------------------------
 
