@@ -28,6 +28,15 @@ from planner.plan_file import (
 
 #: Public names loaded on first access, and the module that defines each.
 _LAZY: dict[str, str] = {
+    "ValidityChecker": "planner.validity",
+    "Reason": "planner.validity",
+    "CollisionReason": "planner.validity",
+    "JointLimitReason": "planner.validity",
+    "HoldReason": "planner.validity",
+    "StabilityReason": "planner.validity",
+    "StateMetrics": "planner.validity",
+    "ompl_validity_checker": "planner.validity",
+    "StateLayout": "planner.layout",
 }
 
 __all__ = [
