@@ -18,34 +18,35 @@ class Experiment:
         name: Registry key.
         summary: One line for ``--help``.
         default_scene: Scene preset it runs on (None: it needs no scene).
-        run: ``(scene or None, quick, progress) -> Report``.
+        run: ``(scene or None, quick, progress, workers) -> Report``; ``workers`` is the
+            process count of its PyBullet trials (None: every core).
     """
 
     name: str
     summary: str
     default_scene: str | None
-    run: Callable[[Scene | None, bool, Progress], Report]
+    run: Callable[[Scene | None, bool, Progress, int | None], Report]
 
 
-def _tilt(scene, quick, progress):
+def _tilt(scene, quick, progress, workers=None):
     from sim.tilt import run_tilt
 
-    return run_tilt(scene, quick=quick, progress=progress)
+    return run_tilt(scene, quick=quick, progress=progress, workers=workers)
 
 
-def _table5(scene, quick, progress):
+def _table5(scene, quick, progress, workers=None):
     from sim.table5 import run_table5
 
     return run_table5(quick=quick, progress=progress)
 
 
-def _table4(scene, quick, progress):
+def _table4(scene, quick, progress, workers=None):
     from sim.table4 import run_table4
 
     return run_table4(scene, quick=quick, progress=progress)
 
 
-def _accuracy(scene, quick, progress):
+def _accuracy(scene, quick, progress, workers=None):
     from sim.accuracy import run_accuracy
 
     return run_accuracy(Scene.load("flat_ground"), scene, quick=quick, progress=progress)

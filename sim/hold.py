@@ -25,11 +25,6 @@ from stability import StabilityInputError, evaluate
 
 logger = logging.getLogger(__name__)
 
-#: A holding limb is "lost" after this long without touching its hold [s].
-LOST_AFTER = 0.1
-#: A limb whose pad moved this far from where it started has slipped [m].
-SLIP_DISTANCE = 0.02
-
 
 @dataclass(frozen=True)
 class HoldSample:
@@ -58,16 +53,19 @@ class HoldResult:
     """What happened to a held pose.
 
     Attributes:
-        held: True when the base ended within ``drift_limit`` of its start and no hold was lost.
+        held: True when the base ended within ``drift_limit`` of its start, no hold was lost
+            and no holding limb's pad moved more than ``slip_distance``.
         reason: One sentence a person can act on.
         fell_at: First time the base passed ``drift_limit`` [s] (None if it never did; a pose
             that swayed past it and came back within the limit still ``held``).
         lost_holds: Limbs that lost their hold, with the time it happened [s].
-        slipped: Limbs whose pad moved more than 2 cm, with the distance [m].
+        slipped: Limbs whose pad moved more than ``slip_distance``, with the distance [m].
         final_drift: Base displacement at the end [m].
         samples: The time series.
         settings: The physics settings used.
         finger_torque: Finger joint torque limit used [N m].
+        friction: The engine's combined robot/world friction, read back from PyBullet:
+            {"ground": mu, "rungs": mu} (rungs and cage; absent kinds left out) [-].
     """
 
     held: bool
@@ -79,6 +77,7 @@ class HoldResult:
     samples: tuple[HoldSample, ...]
     settings: SimSettings
     finger_torque: float
+    friction: dict
 
     def to_dict(self) -> dict:
         return {
@@ -89,6 +88,7 @@ class HoldResult:
             "slipped": self.slipped,
             "final_drift": self.final_drift,
             "finger_torque": self.finger_torque,
+            "friction": self.friction,
             "settings": self.settings.to_dict(),
             "samples": [
                 {
@@ -240,7 +240,8 @@ def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) ->
                     away_since.pop(limb, None)
                 else:
                     away_since.setdefault(limb, simulation.time)
-                    if simulation.time - away_since[limb] >= LOST_AFTER and limb not in lost:
+                    gone = simulation.time - away_since[limb]
+                    if gone >= settings.lost_after and limb not in lost:
                         lost[limb] = round(away_since[limb], 4)
             if fell_at is None and drift > settings.drift_limit:
                 fell_at = simulation.time
@@ -248,13 +249,24 @@ def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) ->
                 break
     final_pose = {limb: _pad_position(scene, simulation, pads[limb]) for limb in holds}
     slipped = {limb: float(np.linalg.norm(final_pose[limb] - pad_start[limb])) for limb in holds}
-    slipped = {limb: round(d, 4) for limb, d in slipped.items() if d > SLIP_DISTANCE}
+    slipped = {
+        limb: round(d, 4) for limb, d in slipped.items() if d > settings.slip_distance
+    }
     final_drift = samples[-1].drift if samples else 0.0
-    held = final_drift <= settings.drift_limit and not lost
+    held = final_drift <= settings.drift_limit and not lost and not slipped
     reason = _reason(held, final_drift, fell_at, lost, slipped, settings)
     logger.info("hold: %s", reason)
     return HoldResult(
-        held, reason, fell_at, lost, slipped, final_drift, tuple(samples), settings, torque
+        held,
+        reason,
+        fell_at,
+        lost,
+        slipped,
+        final_drift,
+        tuple(samples),
+        settings,
+        torque,
+        simulation.friction,
     )
 
 
@@ -272,19 +284,18 @@ def _pad_position(scene: Scene, simulation: Simulation, pad_frame: str) -> np.nd
 
 def _reason(held, drift, fell_at, lost, slipped, settings) -> str:
     if held:
-        note = f"; {', '.join(slipped)} slipped" if slipped else ""
-        return (
-            f"held: base within {drift * 100:.1f} cm of its start after "
-            f"{settings.hold_time:g} s{note}"
-        )
+        return f"held: base within {drift * 100:.1f} cm of its start after {settings.hold_time:g} s"
     parts = []
     if lost:
         parts.append("lost hold: " + ", ".join(f"{limb} at {t:.2f} s" for limb, t in lost.items()))
     if slipped:
         parts.append(
-            "slipped: " + ", ".join(f"{limb} {d * 100:.1f} cm" for limb, d in slipped.items())
+            "slipped: "
+            + ", ".join(f"{limb} {d * 100:.1f} cm" for limb, d in slipped.items())
+            + f" (more than {settings.slip_distance * 100:g} cm)"
         )
     if fell_at is not None:
         parts.append(f"base passed {settings.drift_limit * 100:.0f} cm at {fell_at:.2f} s")
     parts.append(f"final drift {drift * 100:.1f} cm")
-    return "fell: " + "; ".join(parts)
+    verdict = "fell" if fell_at is not None or lost or drift > settings.drift_limit else "slipped"
+    return f"{verdict}: " + "; ".join(parts)

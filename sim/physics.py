@@ -13,7 +13,7 @@ import numpy as np
 import pybullet
 
 from scenes import GRAVITY, Scene
-from scenes.pybullet_loader import PybulletScene, link_poses, load_pybullet
+from scenes.pybullet_loader import PybulletScene, contact_friction, link_poses, load_pybullet
 from sim.errors import SimError
 from sim.settings import SimSettings
 
@@ -39,6 +39,23 @@ class EngineContact:
     normal: np.ndarray
     normal_force: float
     distance: float
+
+
+def engine_friction(loaded: PybulletScene) -> dict[str, float]:
+    """The engine's combined robot/world lateral friction, read back from PyBullet:
+    ``{"ground": mu, "rungs": mu}`` (rungs and cage bars; absent kinds left out) [-].
+
+    Raises:
+        SimError: if two rungs or bars combine differently with the robot.
+    """
+    values: dict[str, set[float]] = {}
+    for name, combined in contact_friction(loaded).items():
+        kind = "ground" if name == "ground" else "rungs"
+        values.setdefault(kind, set()).add(round(combined["lateral"], 12))
+    for kind, found in values.items():
+        if len(found) != 1:
+            raise SimError(f"PyBullet {kind} friction differs between bodies: {sorted(found)}")
+    return {kind: found.pop() for kind, found in values.items()}
 
 
 class Simulation:
@@ -99,6 +116,8 @@ class Simulation:
             numSolverIterations=settings.solver_iterations, physicsClientId=self.client
         )
         self.q0 = scene.robot.check_configuration(q).copy()
+        #: Combined robot/world friction read back from the engine, by kind [-].
+        self.friction = engine_friction(self.loaded)
         self.time = 0.0
         self._world_names = {body: name for name, body in self.loaded.world.items()}
         self._link_names = {index: name for name, index in self.loaded.links.items()}
@@ -125,7 +144,7 @@ class Simulation:
             for finger in limb.fingers
             for joint in finger
         }
-        indices, targets, forces = [], [], []
+        names, indices, targets, forces = [], [], [], []
         for name, value in robot.joint_values(self.q0).items():
             joint_id = model.getJointId(name)
             effort = float(model.effortLimit[model.joints[joint_id].idx_v])
@@ -135,10 +154,14 @@ class Simulation:
                 if limb.name in closing_limbs:
                     upper = float(model.upperPositionLimit[model.joints[joint_id].idx_q])
                     value = min(value + self.settings.finger_squeeze, upper)
+            names.append(name)
             indices.append(self.loaded.joints[name])
             targets.append(value)
             forces.append(effort)
+        #: Names of the servoed joints, the order of :meth:`track` and :meth:`joint_positions`.
+        self.servo_joints: tuple[str, ...] = tuple(names)
         self._joint_indices = indices
+        self._servo_forces = forces
         pybullet.setJointMotorControlArray(
             self.loaded.robot,
             indices,
@@ -184,6 +207,37 @@ class Simulation:
                 )
             pybullet.stepSimulation(physicsClientId=self.client)
         self.time += steps * self.settings.time_step
+
+    def track(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
+        """Move every servo's target to ``positions`` [rad], in :attr:`servo_joints` order,
+        shape (n,), with velocity targets ``velocities`` [rad/s] (zero when None); the torque
+        limits stay those set at construction."""
+        count = len(self._joint_indices)
+        positions = np.asarray(positions, dtype=float)
+        velocities = np.zeros(count) if velocities is None else np.asarray(velocities, float)
+        if positions.shape != (count,) or velocities.shape != (count,):
+            raise SimError(
+                f"track: positions and velocities must have shape ({count},), got "
+                f"{positions.shape} and {velocities.shape}"
+            )
+        pybullet.setJointMotorControlArray(
+            self.loaded.robot,
+            self._joint_indices,
+            pybullet.POSITION_CONTROL,
+            targetPositions=positions.tolist(),
+            targetVelocities=velocities.tolist(),
+            forces=self._servo_forces,
+            positionGains=[self.settings.position_gain] * count,
+            velocityGains=[self.settings.velocity_gain] * count,
+            physicsClientId=self.client,
+        )
+
+    def joint_positions(self) -> np.ndarray:
+        """Measured positions of the servoed joints, :attr:`servo_joints` order [rad]."""
+        states = pybullet.getJointStates(
+            self.loaded.robot, self._joint_indices, physicsClientId=self.client
+        )
+        return np.array([state[0] for state in states], dtype=float)
 
     def release(self) -> None:
         """Remove the pin on the base: from now on only the contacts hold the robot."""

@@ -65,6 +65,34 @@ def _plain(value):
     return value
 
 
+def physics_section(settings, friction: dict[str, float], extra=()) -> str:
+    """The "Physics settings" section every report prints: each setting with its reason, and
+    the combined robot/world friction read back from the engine.
+
+    Args:
+        settings: The ``SimSettings`` used.
+        friction: ``{"ground": mu, "rungs": mu}`` as ``sim.physics.engine_friction`` reads it.
+        extra: More (name, value, reason) rows (an experiment's own constants).
+    """
+    rows = [list(row) for row in settings.describe()]
+    for kind, mu in sorted(friction.items()):
+        rows.append(
+            [f"friction ({kind})", f"{mu:g}", "combined robot/world value read back from PyBullet"]
+        )
+    rows += [list(row) for row in extra]
+    return "\n".join(
+        [
+            "## Settings",
+            "",
+            "A pose **held** when its base ended within drift_limit of its start, no holding "
+            "limb lost its hold for lost_after and no holding pad moved more than slip_distance.",
+            "",
+            markdown_table(["setting", "value", "why"], rows),
+            "",
+        ]
+    )
+
+
 def markdown_table(header: list[str], rows: list[list]) -> str:
     """A GitHub-flavoured Markdown table."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]

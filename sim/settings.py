@@ -1,4 +1,4 @@
-"""Physics settings of a PyBullet run, stated in every report."""
+"""Physics settings and held/fell thresholds of a PyBullet run, stated in every report."""
 
 from __future__ import annotations
 
@@ -16,8 +16,13 @@ class SimSettings:
         solver_iterations: Constraint solver iterations per step.
         pin_time: Time the base stays pinned while the joint servos and fingers settle [s].
         hold_time: Time after the base is released before the verdict [s].
-        drift_limit: Largest base displacement of a pose that held [m] (5 cm).
+        drift_limit: Largest base displacement of a pose that held [m] (5 cm: servo sag and
+            contact settling stay below 1 cm in held runs; a fall moves it 10s of cm).
         fall_limit: Displacement at which the run stops early as fallen [m].
+        slip_distance: A holding limb whose pad ends farther than this from where it started
+            has slipped, and the pose did not hold [m] (2 cm: half a rung diameter).
+        lost_after: A holding limb that touches nothing of its hold for this long has lost
+            it, and the pose did not hold [s] (0.1 s: longer than a contact's flicker).
         sample_every: Steps between samples of contacts and the online strength ratio.
         position_gain: PyBullet position-control gain of the joint servos [-].
         velocity_gain: PyBullet velocity-control gain of the joint servos [-].
@@ -31,6 +36,8 @@ class SimSettings:
     hold_time: float = 2.0
     drift_limit: float = 0.05
     fall_limit: float = 0.25
+    slip_distance: float = 0.02
+    lost_after: float = 0.1
     sample_every: int = 20
     position_gain: float = 1.0
     velocity_gain: float = 1.0
@@ -43,6 +50,8 @@ class SimSettings:
             "hold_time",
             "drift_limit",
             "fall_limit",
+            "slip_distance",
+            "lost_after",
             "position_gain",
             "velocity_gain",
         ):
@@ -69,3 +78,21 @@ class SimSettings:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def describe(self) -> list[tuple[str, str, str]]:
+        """(name, value with unit, reason) of every setting, for a report's table."""
+        return [
+            ("time_step", f"{self.time_step * 1e3:g} ms", "the paper's ODE setup used 1 ms"),
+            ("solver_iterations", f"{self.solver_iterations}", "contact forces converge"),
+            ("pin_time", f"{self.pin_time:g} s", "servos and fingers settle while pinned"),
+            ("hold_time", f"{self.hold_time:g} s", "time held after release before the verdict"),
+            ("drift_limit", f"{self.drift_limit * 100:g} cm", "held: base within this"),
+            ("fall_limit", f"{self.fall_limit * 100:g} cm", "the run stops early as fallen"),
+            ("slip_distance", f"{self.slip_distance * 100:g} cm", "a pad moved this far slipped"),
+            ("lost_after", f"{self.lost_after:g} s", "a limb off its hold this long lost it"),
+            ("sample_every", f"{self.sample_every} steps", "contacts and lp sampled"),
+            ("position_gain", f"{self.position_gain:g}", "servo stiffness (PyBullet kp)"),
+            ("velocity_gain", f"{self.velocity_gain:g}", "servo damping (PyBullet kd)"),
+            ("finger_squeeze", f"{self.finger_squeeze:g} rad",
+             "fingers driven past the pose press on the rung up to their torque"),
+        ]

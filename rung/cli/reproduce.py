@@ -25,6 +25,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("name", help=f"one of: {', '.join(EXPERIMENTS)}, all")
     parser.add_argument("--quick", action="store_true", help="a small, fast version")
     parser.add_argument("--out", default="out", help="output folder (default: out)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="PyBullet processes (default: all cores)"
+    )
     add_scene_arguments(parser, default=None, default_help="the experiment's own")
     parser.set_defaults(func=run)
 
@@ -52,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
             def report_progress(done, total, label, task=task):
                 progress.update(task, completed=done, total=total, description=label)
 
-            report = experiment.run(scene, args.quick, report_progress)
+            report = experiment.run(scene, args.quick, report_progress, args.workers)
             written += report.write(Path(args.out) / name)
             progress.update(task, description=f"{name}: done")
             progress.advance(overall)
