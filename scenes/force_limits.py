@@ -167,8 +167,13 @@ class Effector:
             return cls.body(link)
         if name.endswith(FINGERS_SUFFIX):
             limb = name.removesuffix(FINGERS_SUFFIX)
-            if limb in LIMBS:
+            if limb in HANDS:
                 return cls(limb, Part.FINGERS)
+            if limb in FEET:
+                raise EffectorError(
+                    f"effector {name}: {limb} has no fingers (effectors: {_VALID_NAMES})",
+                    value=name, expected=_VALID_NAMES,
+                )
         elif name in LIMBS:
             return cls.of_limb(name)
         else:
