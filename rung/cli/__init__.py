@@ -18,7 +18,7 @@ from rung import __version__
 from rung.errors import RungError
 
 #: Subcommand modules, in the order ``rung --help`` lists them.
-COMMANDS = ("check", "scene", "pose", "hold", "reproduce", "bench")
+COMMANDS = ("check", "scene", "pose", "hold", "reproduce", "bench", "view")
 
 #: Exit status for bad input (malformed files, unknown names, impossible values).
 EXIT_BAD_INPUT = 2
