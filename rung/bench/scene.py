@@ -75,6 +75,11 @@ def run(*, repeats: int) -> None:
         lambda: scene.is_collision_free(on_rung, stance=feet_rung), pairs)
     add("full check, feet on rung 3, margin 1 cm",
         lambda: scene.is_collision_free(on_rung, stance=feet_rung, margin=0.01), pairs)
+    four_point = Stance(OnRung(7), OnRung(7), OnRung(3), OnRung(3))
+    switch = iter([feet_rung, four_point] * (repeats + 1))
+    add("full check, stance switched every call",
+        lambda: scene.is_collision_free(on_rung, stance=next(switch)),
+        "one prepared whitelist per stance")
     add("full check, random poses in the cage",
         lambda: scene.is_collision_free(next(random_iter)),
         f"{free_fraction:.0%} collision-free")
