@@ -14,9 +14,6 @@ import pinocchio as pin
 
 from scenes import Rung, Scene
 
-_SCAN_STEP = 0.05  # [rad]
-_BISECTIONS = 30
-
 
 def _segment_line_distance(a: np.ndarray, b: np.ndarray, point: np.ndarray,
                            direction: np.ndarray) -> float:
@@ -38,10 +35,20 @@ def _segment_line_distance(a: np.ndarray, b: np.ndarray, point: np.ndarray,
 
 
 class FingerCloser:
-    """Finger joint angles that wrap a hand around a rung, for one scene's robot."""
+    """Finger joint angles that wrap a hand around a rung, for one scene's robot.
 
-    def __init__(self, scene: Scene, limb: str) -> None:
+    Args:
+        scene: The scene.
+        limb: The hand.
+        scan_step: Step of the scan for first contact, before the bisection [rad].
+        bisections: Bisection steps once the scan brackets the contact [-].
+    """
+
+    def __init__(self, scene: Scene, limb: str, *, scan_step: float = 0.05,
+                 bisections: int = 30) -> None:
         self.scene = scene
+        self.scan_step = scan_step
+        self.bisections = bisections
         self.limb = scene.robot.limbs[limb]
         model = scene.model
         self.model = model
@@ -116,10 +123,10 @@ class FingerCloser:
                 if gap_at(lower) > gap:
                     previous = lower
                     angle = upper
-                    for value in np.arange(lower + _SCAN_STEP, upper + 1e-9, _SCAN_STEP):
+                    for value in np.arange(lower + self.scan_step, upper + 1e-9, self.scan_step):
                         if gap_at(value) <= gap:
                             low, high = previous, float(value)
-                            for _ in range(_BISECTIONS):
+                            for _ in range(self.bisections):
                                 middle = 0.5 * (low + high)
                                 if gap_at(middle) > gap:
                                     low = middle

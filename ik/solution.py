@@ -7,12 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ik.candidates import CandidateSpec
 from ik.errors import IKInputError
+from ik.failures import FAILURES, Failure
+from ik.phases import PhaseRecord
 from scenes import GRAVITY, Stance
 from stability import Contact, Verdict
-
-#: Why a candidate failed (``None`` when it was accepted).
-FAILURES = ("unreachable", "collision", "joint_limits", "posture", "no_contact", "unstable")
 
 
 @dataclass(frozen=True)
@@ -70,41 +70,6 @@ class Posture:
         }
 
 
-@dataclass(frozen=True)
-class CandidateSpec:
-    """The variation one candidate tries.
-
-    Attributes:
-        index: Position in the candidate list.
-        torso_distance: Target distance of the torso behind the ladder plane [m].
-        grasp_height: Target height of each holding hand's frame above its rung [m].
-        crouch: Seed pelvis height, as a fraction of the legs' range [-].
-        wrist_twist: Seed wrist yaw magnitude [rad].
-        hand_offset: Each hand moved outward along its rung from its slot [m].
-    """
-
-    index: int
-    torso_distance: float
-    grasp_height: float
-    crouch: float
-    wrist_twist: float
-    hand_offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        values = (self.torso_distance, self.grasp_height, self.crouch, self.wrist_twist,
-                  self.hand_offset)
-        if not all(math.isfinite(v) for v in values):
-            raise IKInputError(f"CandidateSpec {self.index}: every value must be finite, got "
-                               f"{values}")
-        if not 0.0 <= self.crouch <= 1.0:
-            raise IKInputError(f"CandidateSpec.crouch = {self.crouch}: expected 0..1")
-
-    def to_dict(self) -> dict:
-        return {"index": self.index, "torso_distance": self.torso_distance,
-                "grasp_height": self.grasp_height, "crouch": self.crouch,
-                "wrist_twist": self.wrist_twist, "hand_offset": self.hand_offset}
-
-
 @dataclass(frozen=True, eq=False)
 class StanceSolution:
     """One candidate configuration for a stance, checked independently of placo.
@@ -134,6 +99,11 @@ class StanceSolution:
         candidate: The variation tried.
         iterations: placo steps taken.
         solve_time: Wall time [s].
+        diagnosis: Why it failed, as data (None on success); ``reason`` is its text.
+        phases: placo steps per phase, in the order the phases ran.
+        balance_distance: With a ``balance`` region, the CoM's signed distance outside it [m]
+            (negative inside; None without one or when it is empty).
+        kept_holds: Limbs whose target was their pad pose in the caller's seed.
     """
 
     stance: Stance
@@ -158,6 +128,10 @@ class StanceSolution:
     candidate: CandidateSpec
     iterations: int = 0
     solve_time: float = 0.0
+    diagnosis: Failure | None = None
+    phases: tuple[PhaseRecord, ...] = ()
+    balance_distance: float | None = None
+    kept_holds: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.failure is not None and self.failure not in FAILURES:
@@ -171,6 +145,11 @@ class StanceSolution:
             )
         if not self.success and not self.reason:
             raise IKInputError("a failed StanceSolution needs a reason")
+        if self.diagnosis is not None and self.diagnosis.kind != self.failure:
+            raise IKInputError(
+                f"StanceSolution.diagnosis is a {self.diagnosis.kind!r} failure, failure = "
+                f"{self.failure!r}"
+            )
         q = np.array(self.q, dtype=float)
         if q.shape != (7 + len(self.joint_names),):
             raise IKInputError(
@@ -223,6 +202,9 @@ class StanceSolution:
             "candidate": self.candidate.to_dict(),
             "iterations": self.iterations,
             "solve_time": self.solve_time,
+            "phases": {record.phase.value: record.steps for record in self.phases},
+            "balance_distance": self.balance_distance,
+            "kept_holds": list(self.kept_holds),
             "base": self.q[:7].tolist(),
             "joints": self.joints,
             "q": self.q.tolist(),

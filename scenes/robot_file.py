@@ -22,15 +22,26 @@ A robot file is TOML::
     finger_effective_length = 0.0382    # [m] Eq 7's L_f: hand pull = n_f tau_f / L_f
 
 All four limbs (left_hand, right_hand, left_foot, right_foot) are required.
+
+An optional seed posture tells the stance IK where to start (joint name -> value [rad or m];
+joints not named start at 0)::
+
+    [seed]
+    joints = { left_knee = 1.4, right_knee = 1.4 }      # every solve
+    [seed.left_hand]
+    holding = { left_shoulder_pitch = -2.4, left_wrist_yaw = 2.0 }   # when it holds a rung
+    free = { left_shoulder_pitch = -0.2 }                            # when it holds nothing
+    twist_joint = "left_wrist_yaw"  # in ``holding``: each IK candidate sets its magnitude
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 from scenes.errors import RobotFileError
-from scenes.validation import finite, from_table, read_toml, require
+from scenes.validation import FieldError, finite, from_table, located, read_toml, require
 
 #: The four limbs every robot maps, in a fixed order.
 LIMBS = ("left_hand", "right_hand", "left_foot", "right_foot")
@@ -112,9 +123,74 @@ class RobotSection:
 
 
 @dataclass(frozen=True)
+class ArmSeed:
+    """Seed values of one hand's arm (see the module docstring).
+
+    Attributes:
+        holding: (joint, value) pairs when the hand holds a rung [rad or m].
+        free: (joint, value) pairs when the hand holds nothing [rad or m].
+        twist_joint: A joint of ``holding`` whose magnitude each IK candidate varies ("" none).
+    """
+
+    holding: tuple[tuple[str, float], ...] = ()
+    free: tuple[tuple[str, float], ...] = ()
+    twist_joint: str = ""
+
+    def __post_init__(self) -> None:
+        require(not self.twist_joint or self.twist_joint in dict(self.holding), "twist_joint",
+                self.twist_joint, "a joint named in this hand's holding table")
+
+
+@dataclass(frozen=True)
+class SeedPosture:
+    """The stance IK's seed posture: ``joints`` always, each hand's ``holding`` or ``free``
+    values by whether it holds (pairs of joint name and value [rad or m])."""
+
+    joints: tuple[tuple[str, float], ...] = ()
+    left_hand: ArmSeed = ArmSeed()
+    right_hand: ArmSeed = ArmSeed()
+
+
+def _joint_values(value, key: str) -> tuple[tuple[str, float], ...]:
+    require(isinstance(value, dict), key, value, "a table of joint name = value [rad or m]")
+    for name, number in value.items():
+        require(finite(number) and not isinstance(number, bool), f"{key}.{name}", number,
+                "a finite number [rad or m]")
+    return tuple((str(name), float(number)) for name, number in value.items())
+
+
+def _read_seed(table) -> SeedPosture:
+    """A ``[seed]`` table as a :class:`SeedPosture` (raises FieldError naming the key)."""
+    require(isinstance(table, dict), "seed", table, "a table")
+    keys = ("joints", "left_hand", "right_hand")
+    for key in table:
+        require(key in keys, f"seed.{key}", table[key], f"one of the keys {', '.join(keys)}")
+    arms = {}
+    for hand in ("left_hand", "right_hand"):
+        arm = table.get(hand, {})
+        require(isinstance(arm, dict), f"seed.{hand}", arm, "a table")
+        for key in arm:
+            require(key in ("holding", "free", "twist_joint"), f"seed.{hand}.{key}", arm[key],
+                    "one of the keys holding, free, twist_joint")
+        twist = arm.get("twist_joint", "")
+        require(isinstance(twist, str), f"seed.{hand}.twist_joint", twist, "a joint name")
+        try:
+            arms[hand] = ArmSeed(
+                holding=_joint_values(arm.get("holding", {}), f"seed.{hand}.holding"),
+                free=_joint_values(arm.get("free", {}), f"seed.{hand}.free"),
+                twist_joint=twist,
+            )
+        except FieldError as error:
+            prefix = "" if error.key.startswith("seed.") else f"seed.{hand}."
+            raise FieldError(prefix + error.key, error.value, error.expected) from error
+    return SeedPosture(joints=_joint_values(table.get("joints", {}), "seed.joints"), **arms)
+
+
+@dataclass(frozen=True)
 class RobotFileConfig:
     robot: RobotSection | None = None
     limbs: LimbsConfig | None = None
+    seed: SeedPosture = SeedPosture()
 
     def __post_init__(self) -> None:
         require(self.robot is not None, "robot", None, "a [robot] table")
@@ -162,7 +238,14 @@ def load_robot_description(name_or_path: str | Path = "humanoid") -> RobotDescri
     """Read and validate a robot file and its URDF."""
     path = resolve_robot_file(str(name_or_path))
     table = read_toml(path, RobotFileError)
+    seed_table = table.pop("seed", None)
     config = from_table(RobotFileConfig, table, source=str(path), error_class=RobotFileError)
+    if seed_table is not None:
+        try:
+            config = dataclasses.replace(config, seed=_read_seed(seed_table))
+        except FieldError as error:
+            raise located(RobotFileError, str(path), error.key, error.value,
+                          error.expected) from error
     urdf = config.robot.urdf
     if urdf.startswith(BUILTIN_URDF_PREFIX):
         generator = urdf[len(BUILTIN_URDF_PREFIX):]
