@@ -91,6 +91,10 @@ class StateLayout:
         return np.fromiter((state[i] for i in range(self.dimension)), float, self.dimension)
 
     def write(self, x: np.ndarray, state) -> None:
-        """Write the vector ``x`` into an OMPL state."""
+        """Write the vector ``x`` into an OMPL state (a RealVectorStateSpace state, or a
+        constrained space's state, which OMPL 2.0.1 fills through ``copy``)."""
+        if hasattr(state, "copy") and not hasattr(state, "__setitem__"):
+            state.copy([float(v) for v in x])
+            return
         for i in range(self.dimension):
             state[i] = float(x[i])

@@ -242,6 +242,7 @@ class ValidityChecker:
         self.collision = CollisionChecker(robot, scene.world)
         self.allowed = scene.allowed_pairs(stance) | (
             scene.allowed_pairs(whitelist) if whitelist is not None else frozenset())
+        self._prepared = self.collision.for_pairs(self.allowed)
         # holds: reference pad poses
         pin.framesForwardKinematics(self.model, self.data, self.reference)
         self.pads: list[tuple[str, int, np.ndarray, np.ndarray]] = []
@@ -335,7 +336,7 @@ class ValidityChecker:
             return False
         if not self._stable(self._com(q)):
             return False
-        return self.collision.is_collision_free(q, allowed=self.allowed, margin=self.margin)
+        return self._prepared.is_collision_free(q, margin=self.margin)
 
     def explain(self, q: np.ndarray) -> Reason | None:
         """The first failed check of ``q`` as a typed reason (joint limits, holds, stability,
@@ -357,7 +358,7 @@ class ValidityChecker:
         if not self._stable(com):
             return StabilityReason(self.strength_ratio(com), self.com_distance(com),
                                    tuple(float(v) for v in com))
-        found = self.collision.collisions(q, allowed=self.allowed, margin=self.margin)
+        found = self._prepared.collisions(q, margin=self.margin)
         if found:
             worst = found[0]
             return CollisionReason(worst.first, worst.second, worst.distance, self.margin,
@@ -366,7 +367,7 @@ class ValidityChecker:
 
     def clearance(self, q: np.ndarray) -> float:
         """Signed distance of the nearest checked pair [m] (at most :data:`CLEARANCE_HORIZON`)."""
-        found = self.collision.collisions(q, allowed=self.allowed, margin=CLEARANCE_HORIZON)
+        found = self._prepared.collisions(q, margin=CLEARANCE_HORIZON)
         return found[0].distance if found else CLEARANCE_HORIZON
 
     def metrics(self, q: np.ndarray) -> StateMetrics:

@@ -1,0 +1,198 @@
+"""The holds as an equality constraint on the planning state, for OMPL's constrained planners.
+
+For every holding pad, 6 rows: the pad's position error to its hold pose [m] and the rotation
+vector of its orientation error, ``log3(R_hold^T R_pad)`` [rad]. Residual and Jacobian come
+from one pinocchio kinematics pass (:func:`pinocchio.computeJointJacobians`), and only the
+columns of the planning state are kept (base and body joints: the fingers stay fixed).
+
+:class:`HoldKinematics` is the numpy part (usable without OMPL); :func:`hold_constraint`
+wraps it in an ``ompl.base.Constraint`` whose ``project`` is a damped Gauss-Newton that clamps
+joints to their limits (IK answers sit exactly on limits, and a projection that leaves them
+would make every state near them invalid).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from planner.errors import PlannerInputError
+from planner.layout import StateLayout
+from scenes import Scene
+
+logger = logging.getLogger(__name__)
+
+#: Residual norm at which a projection has converged [m and rad mixed, per row].
+PROJECTION_TOLERANCE = 1e-6
+#: Gauss-Newton iterations before a projection gives up.
+PROJECTION_ITERATIONS = 30
+#: Damping of the Gauss-Newton normal equations [-].
+DAMPING = 1e-10
+
+
+class HoldKinematics:
+    """Residual and Jacobian of the hold rows over a :class:`StateLayout`'s vector.
+
+    Args:
+        scene: The scene.
+        layout: Planning state layout (must include the base).
+        limbs: The holding limbs.
+        reference: Configuration whose pad poses are the holds, shape (nq,).
+    """
+
+    def __init__(self, scene: Scene, layout: StateLayout, limbs: Sequence[str],
+                 reference: np.ndarray) -> None:
+        if not layout.base:
+            raise PlannerInputError("layout.base", False, "a layout with the floating base")
+        limbs = list(limbs)
+        if not limbs:
+            raise PlannerInputError("limbs", limbs, "at least one holding limb")
+        self.scene = scene
+        self.layout = layout
+        self.model = scene.model
+        self.data = self.model.createData()
+        self.limbs = tuple(limbs)
+        self.frames = [scene.frame_id(scene.robot.limbs[limb].pad_frame) for limb in limbs]
+        reference = scene.robot.check_configuration(reference)
+        pin.framesForwardKinematics(self.model, self.data, reference)
+        self.targets = [self.data.oMf[f].copy() for f in self.frames]
+        self.rows = 6 * len(limbs)
+        self._x: np.ndarray | None = None
+        self._residual = np.zeros(self.rows)
+        self._jacobian = np.zeros((self.rows, layout.dimension))
+        self._full = np.zeros((self.rows, self.model.nv))
+        # a chain's Jacobian is non-zero only on its joints' columns: keep the state's
+        self._columns = layout.v_index
+
+    def _configuration(self, x: np.ndarray) -> np.ndarray:
+        return self.layout.to_configuration(x)
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """Residual (rows,) at the state vector ``x``: forward kinematics only."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, self._configuration(x))
+        residual = self._residual
+        for k, (frame, target) in enumerate(zip(self.frames, self.targets, strict=True)):
+            pose = pin.updateFramePlacement(model, data, frame)
+            residual[6 * k: 6 * k + 3] = pose.translation - target.translation
+            residual[6 * k + 3: 6 * k + 6] = pin.log3(target.rotation.T @ pose.rotation)
+        self._x = None  # the Jacobian buffer no longer matches
+        return residual
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residual (rows,) and Jacobian (rows, dimension) at the state vector ``x``, from one
+        kinematics pass; the returned arrays are buffers overwritten by the next call."""
+        if self._x is not None and np.array_equal(x, self._x):
+            return self._residual, self._jacobian
+        layout = self.layout
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, self._configuration(x))
+        residual, full = self._residual, self._full
+        for k, (frame, target) in enumerate(zip(self.frames, self.targets, strict=True)):
+            pose = pin.updateFramePlacement(model, data, frame)
+            error_rotation = target.rotation.T @ pose.rotation
+            residual[6 * k: 6 * k + 3] = pose.translation - target.translation
+            residual[6 * k + 3: 6 * k + 6] = pin.log3(error_rotation)
+            J = pin.getFrameJacobian(model, data, frame, pin.LOCAL)
+            # world velocity of the pad origin = R_pad v_local; the error's body rate is the
+            # pad's local angular velocity, mapped by log3's Jacobian
+            full[6 * k: 6 * k + 3] = pose.rotation @ J[:3]
+            full[6 * k + 3: 6 * k + 6] = pin.Jlog3(error_rotation) @ J[3:]
+        # v = M dx: base linear velocity in the base frame, angular through exp3's Jacobian
+        jacobian = self._jacobian
+        R_base = layout.R_reference @ pin.exp3(x[3:6])
+        jacobian[:, :3] = full[:, :3] @ R_base.T
+        jacobian[:, 3:6] = full[:, 3:6] @ pin.Jexp3(x[3:6])
+        jacobian[:, 6:] = full[:, self._columns]
+        self._x = np.array(x, copy=True)
+        return residual, jacobian
+
+    def project(self, x: np.ndarray) -> bool:
+        """Move ``x`` (in place) onto the holds; True when the residual converged.
+
+        A chord Gauss-Newton: the least-norm step of one Jacobian is reused while it keeps
+        shrinking the residual (each step then costs forward kinematics only), the Jacobian is
+        refreshed when it stops; joints are clamped to their limits, and a joint on a limit
+        whose step points outward is frozen for the rest of the projection.
+        """
+        layout = self.layout
+        lower, upper = layout.joint_lower, layout.joint_upper
+        offset = layout.offset
+        joints = x[offset:]
+        np.clip(joints, lower, upper, out=joints)
+        residual = self.residual(x)
+        error = float(np.max(np.abs(residual)))
+        if error <= PROJECTION_TOLERANCE:
+            return True
+        free = np.ones(layout.dimension, dtype=bool)
+        solver = None
+        for _ in range(PROJECTION_ITERATIONS):
+            if solver is None:
+                _, jacobian = self.evaluate(x)
+                solver = _StepSolver(jacobian, free)
+            step = solver.step(residual)
+            blocked = (((joints <= lower) & (step[offset:] < 0.0))
+                       | ((joints >= upper) & (step[offset:] > 0.0))) & free[offset:]
+            if np.any(blocked):
+                free[offset:] &= ~blocked
+                _, jacobian = self.evaluate(x)
+                solver = _StepSolver(jacobian, free)
+                step = solver.step(residual)
+            x += step
+            np.clip(joints, lower, upper, out=joints)
+            residual = self.residual(x)
+            previous, error = error, float(np.max(np.abs(residual)))
+            if error <= PROJECTION_TOLERANCE:
+                return True
+            if error > 0.5 * previous:  # slow or diverging: refresh the Jacobian
+                solver = None
+        return False
+
+
+class _StepSolver:
+    """Least-norm steps ``dx`` with ``J dx = -residual`` over the ``free`` columns of one
+    Jacobian (its Gram matrix inverted once)."""
+
+    def __init__(self, jacobian: np.ndarray, free: np.ndarray) -> None:
+        self.free = free.copy()
+        self.J = jacobian[:, self.free]
+        gram = self.J @ self.J.T
+        gram[np.diag_indices_from(gram)] += DAMPING
+        self.inverse = np.linalg.inv(gram)
+        self._step = np.zeros(len(free))
+
+    def step(self, residual: np.ndarray) -> np.ndarray:
+        step = self._step.copy()
+        step[self.free] = -(self.J.T @ (self.inverse @ residual))
+        return step
+
+
+def hold_constraint(kinematics: HoldKinematics, *, tolerance: float = 1e-4):
+    """An ``ompl.base.Constraint`` of the holds (ambient dimension = the layout's, codimension
+    = 6 per holding pad) whose projection is :meth:`HoldKinematics.project`."""
+    from ompl import base as ob
+
+    class HoldConstraint(ob.Constraint):
+        """The holds of one support, for ``ob.ProjectedStateSpace``."""
+
+        def __init__(self) -> None:
+            super().__init__(kinematics.layout.dimension, kinematics.rows, tolerance)
+            self.kinematics = kinematics
+            self.projections = 0
+
+        def function(self, x, out) -> None:
+            residual, _ = self.kinematics.evaluate(np.asarray(x))
+            out[:] = residual
+
+        def jacobian(self, x, out) -> None:
+            _, jacobian = self.kinematics.evaluate(np.asarray(x))
+            out[:, :] = jacobian
+
+        def project(self, x) -> bool:
+            self.projections += 1
+            return self.kinematics.project(x)
+
+    return HoldConstraint()

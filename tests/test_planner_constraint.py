@@ -1,0 +1,112 @@
+"""The hold constraint: analytic Jacobian against finite differences, and a projection that
+lands on the holds within the joint limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ik import StanceSolver
+from planner.constraint import PROJECTION_TOLERANCE, HoldKinematics, hold_constraint
+from planner.layout import StateLayout
+
+FOUR = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+HOLDING = ("left_hand", "right_hand", "right_foot")
+
+
+@pytest.fixture(scope="module")
+def pose(caged_scene):
+    solution = StanceSolver(caged_scene).solve(caged_scene.parse_stance(FOUR))
+    assert solution.success, solution.reason
+    return solution.q
+
+
+@pytest.fixture(scope="module")
+def kinematics(caged_scene, pose):
+    return HoldKinematics(caged_scene, StateLayout(caged_scene, pose), HOLDING, pose)
+
+
+def test_layout_round_trip(caged_scene, pose):
+    layout = StateLayout(caged_scene, pose)
+    assert layout.dimension == 6 + 27  # base and body joints; fingers fixed
+    x = layout.from_configuration(pose)
+    np.testing.assert_allclose(x[3:6], 0.0, atol=1e-12)
+    q = layout.to_configuration(x)
+    np.testing.assert_allclose(q[:3], pose[:3])
+    assert abs(abs(float(q[3:7] @ pose[3:7])) - 1.0) < 1e-12
+    np.testing.assert_allclose(q[7:], pose[7:])
+
+
+def test_residual_is_zero_on_the_holds(kinematics, caged_scene, pose):
+    x = kinematics.layout.from_configuration(pose)
+    assert np.max(np.abs(kinematics.residual(x))) < 1e-12
+    assert kinematics.rows == 18
+
+
+def test_jacobian_matches_finite_differences(kinematics):
+    rng = np.random.default_rng(3)
+    x0 = kinematics.layout.from_configuration(kinematics.layout.reference)
+    for _ in range(3):
+        x = x0 + rng.normal(scale=0.05, size=len(x0))
+        _, jacobian = kinematics.evaluate(x)
+        jacobian = jacobian.copy()
+        numeric = np.zeros_like(jacobian)
+        h = 1e-7
+        for i in range(len(x)):
+            plus, minus = x.copy(), x.copy()
+            plus[i] += h
+            minus[i] -= h
+            numeric[:, i] = (kinematics.residual(plus).copy() - kinematics.residual(minus)) / (
+                2 * h)
+        np.testing.assert_allclose(jacobian, numeric, atol=1e-7)
+
+
+def test_residual_matches_the_pad_poses(kinematics, caged_scene, pose):
+    """The residual rows, recomputed from the scene's own frame poses."""
+    rng = np.random.default_rng(4)
+    layout = kinematics.layout
+    x = layout.from_configuration(pose) + rng.normal(scale=0.02, size=layout.dimension)
+    residual = kinematics.residual(x).copy()
+    q = layout.to_configuration(x)
+    for k, limb in enumerate(HOLDING):
+        frame = caged_scene.robot.limbs[limb].pad_frame
+        T_ref, T = caged_scene.frame_pose(pose, frame), caged_scene.frame_pose(q, frame)
+        np.testing.assert_allclose(residual[6 * k: 6 * k + 3], T[:3, 3] - T_ref[:3, 3],
+                                   atol=1e-12)
+        np.testing.assert_allclose(residual[6 * k + 3: 6 * k + 6],
+                                   pin.log3(T_ref[:3, :3].T @ T[:3, :3]), atol=1e-10)
+
+
+def test_projection_lands_on_the_holds_within_limits(kinematics, caged_scene, pose):
+    rng = np.random.default_rng(5)
+    layout = kinematics.layout
+    x0 = layout.from_configuration(pose)
+    converged = 0
+    for _ in range(20):
+        x = x0 + rng.normal(scale=0.03, size=layout.dimension)
+        if kinematics.project(x):
+            converged += 1
+            assert np.max(np.abs(kinematics.residual(x))) <= PROJECTION_TOLERANCE
+            joints = x[layout.offset:]
+            assert np.all(joints >= layout.joint_lower) and np.all(joints <= layout.joint_upper)
+    assert converged >= 18
+
+
+def test_projection_clamps_a_joint_pushed_past_its_limit(kinematics, caged_scene, pose):
+    layout = kinematics.layout
+    x = layout.from_configuration(pose)
+    k = layout.joints.index("right_knee")
+    x[layout.offset + k] = layout.joint_upper[k] + 0.05  # past the limit
+    assert kinematics.project(x)
+    assert x[layout.offset + k] <= layout.joint_upper[k]
+
+
+def test_ompl_constraint_wraps_the_kinematics(kinematics, pose):
+    constraint = hold_constraint(kinematics)
+    assert constraint.getAmbientDimension() == kinematics.layout.dimension
+    assert constraint.getCoDimension() == 18
+    x = kinematics.layout.from_configuration(pose) + 0.01
+    assert constraint.project(x)
+    assert constraint.isSatisfied(x)
+    del constraint
