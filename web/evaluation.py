@@ -123,7 +123,8 @@ class SupportModel:
     Args:
         contacts: The contacts (at least one).
         mass: Robot mass [kg].
-        effector_limits: Effector -> cap on its summed normal force [N].
+        effector_limits: Effector -> cap on its summed normal force [N]; caps of effectors
+            without a contact are dropped.
         gravity: Gravity vector, shape (3,) [m/s^2].
         edges: Sides of each friction pyramid.
         minkowski_budget: ``max_vertices`` of the explicit Minkowski sum [points].
@@ -141,7 +142,10 @@ class SupportModel:
     ) -> None:
         self.contacts = tuple(contacts)
         self.mass = float(mass)
-        self.effector_limits = dict(effector_limits or {})
+        # Limits of the effectors that touch (a limb that lost its hold has nothing to cap).
+        present = {contact.effector for contact in self.contacts}
+        self.effector_limits = {name: float(cap) for name, cap in (effector_limits or {}).items()
+                                if name in present}
         self.gravity = np.asarray(gravity, dtype=float)
         self.edges = int(edges)
         self.minkowski_budget = int(minkowski_budget)

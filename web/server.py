@@ -390,7 +390,7 @@ class ViewerApp:
             metrics = (
                 f"plan: lp strength ratio {_number(waypoint.strength_ratio)}, clearance "
                 f"{waypoint.clearance * 1e3:.1f} mm, {len(waypoint.contacts)} contacts "
-                f"(the table below is recomputed from them)"
+                f"(the verdicts above are recomputed from them)"
             )
             self._show(
                 "waypoint", start, q=self._to_scene_q(waypoint.q), stance=stance,

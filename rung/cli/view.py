@@ -8,15 +8,14 @@ import socket
 import sys
 import threading
 
+from rung.cli.arguments import bounded_int
+from rung.cli.scene_args import DEFAULT_SCENE, add_scene_arguments
+
 #: Exit status for bad input (a busy port, a bad scene, a plan file that does not parse).
 EXIT_BAD_INPUT = 2
-#: Exit status when the viewer itself failed.
-EXIT_INTERNAL = 3
 
 
 def add_parser(subparsers) -> None:
-    from scenes.cli_args import add_scene_arguments
-
     parser = subparsers.add_parser(
         "view",
         help="show candidate poses and plans in a web viewer",
@@ -37,10 +36,10 @@ def add_parser(subparsers) -> None:
                         help="replay result (JSON) of the plan: predicted vs measured ratios")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1: this machine only)")
-    parser.add_argument("--port", type=int, default=8080,
-                        help="port to serve on (default 8080; 0 picks a free one)")
-    parser.add_argument("--candidates", type=int, default=4,
-                        help="IK candidates per stance (default 4)")
+    parser.add_argument("--port", type=bounded_int(0, 65535, reason="0 picks a free port"),
+                        default=8080, help="port to serve on (default 8080; 0 picks a free one)")
+    parser.add_argument("--candidates", type=bounded_int(1, 12, reason="each is one IK solve"),
+                        default=4, help="IK candidates per stance, 1-12 (default 4)")
     parser.set_defaults(func=run)
 
 
@@ -108,7 +107,6 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
 
     from scenes import Scene
-    from scenes.config import DEFAULT_PRESET
     from web.playback import configuration_map, load_replay
 
     timeline, plan, plan_error = _load_plan(args)
@@ -119,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     elif plan is not None:
         scene = Scene.load(plan.scene, overrides=list(plan.overrides) + list(args.overrides))
     else:
-        scene = Scene.load(DEFAULT_PRESET, overrides=args.overrides)
+        scene = Scene.load(DEFAULT_SCENE, overrides=args.overrides)
     if timeline is not None:
         try:
             configuration_map(plan.joint_names, scene.robot.joint_names)
@@ -157,12 +155,7 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, lambda *_: stop.set())
         while not stop.wait(0.5):
             pass
-    except InputError:
-        raise
-    except Exception as error:  # the viewer failed on valid input
-        print(f"rung view: internal error: {type(error).__name__}: {error}", file=sys.stderr)
-        return EXIT_INTERNAL
-    finally:
+    finally:  # errors reach rung's main: bad input exits 2, anything else 3
         if app is not None:
             app.close()
         server.stop()

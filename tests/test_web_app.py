@@ -1,0 +1,312 @@
+"""The viewer's state and computations without a browser: verdicts, forces, CoM region, the
+candidate stepper, plan playback, live edits, and the command line's port and input checks."""
+
+from __future__ import annotations
+
+import json
+import re
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner import load_plan, save_plan
+from scenes import GRAVITY
+from stability import evaluate
+from tests.web_plan_fixture import fixture_plan
+from web.contact_view import force_segments, pyramid_segments
+from web.errors import PortInUseError, ViewerInputError
+from web.evaluation import MethodVerdict, SupportModel
+from web.playback import Timeline, configuration_map, load_replay
+
+GRAVITY_VECTOR = np.array([0.0, 0.0, -GRAVITY])
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def solver(caged_scene):
+    from ik import StanceSolver
+
+    return StanceSolver(caged_scene)
+
+
+@pytest.fixture(scope="module")
+def candidates(caged_scene, solver):
+    stance = caged_scene.parse_stance("left_hand=6,right_hand=6,left_foot=2,right_foot=2")
+    return solver.candidates(stance, 3)
+
+
+@pytest.fixture(scope="module")
+def plan_file(caged_scene, solver, tmp_path_factory):
+    path = tmp_path_factory.mktemp("plan") / "fixture_plan.json"
+    save_plan(fixture_plan(caged_scene, solver), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def server():
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
+
+
+# -- evaluation ------------------------------------------------------------------------------
+
+
+def test_lp_forces_balance_gravity_and_region_agrees_with_lp(candidates):
+    best = candidates[0]
+    model = SupportModel(best.contacts, best.mass, best.effector_limits, gravity=GRAVITY_VECTOR)
+    positions = np.array([c.position for c in best.contacts])
+    rng = np.random.default_rng(3)
+    agree = 0
+    for offset in rng.uniform([-0.4, -0.3, -0.2], [0.4, 0.3, 0.2], size=(25, 3)):
+        com = best.com + offset
+        result = model.evaluate(com)
+        lp = result.lp
+        # independent check 1: lp's forces are a static equilibrium with gravity at the CoM
+        if lp.status == "stable":
+            forces = result.forces
+            weight = best.mass * GRAVITY_VECTOR
+            np.testing.assert_allclose(forces.sum(axis=0), -weight, atol=1e-4 * best.mass)
+            moment = np.cross(positions - com, forces).sum(axis=0)
+            np.testing.assert_allclose(moment, 0.0, atol=1e-3 * best.mass)
+        # independent check 2: the CoM region (iterative projection) agrees with lp,
+        # except within its tolerance of the boundary
+        distance_ok = lp.strength_ratio is not None and abs(lp.strength_ratio - 1.0) > 0.02
+        if distance_ok:
+            assert result.com_in_region == (lp.status == "stable")
+            agree += 1
+        # the drawn polygon is the region's section at the CoM's height
+        np.testing.assert_allclose(result.region_polygon[:, 2], com[2], atol=1e-9)
+        # every live method matches a one-shot stability.evaluate
+        for method in ("lp", "hull", "cone"):
+            direct = evaluate(best.contacts, com, best.mass, method=method,
+                              effector_limits=best.effector_limits, gravity=GRAVITY_VECTOR)
+            assert result.verdicts[method].strength_ratio == pytest.approx(
+                direct.strength_ratio, rel=1e-6, abs=1e-9)
+    assert agree >= 20
+
+
+def test_minkowski_is_refused_over_budget_and_computed_within(candidates):
+    best = candidates[0]
+    model = SupportModel(best.contacts, best.mass, best.effector_limits,
+                         gravity=GRAVITY_VECTOR, minkowski_budget=200)
+    assert model.evaluate(best.com).verdicts["minkowski"].status == "pending"
+    model.build_minkowski()
+    verdict = model.evaluate(best.com).verdicts["minkowski"]
+    assert verdict.status == "refused" and "max_vertices=200" in verdict.detail
+    # feet only, one contact pair each: small enough to build; it agrees with evaluate
+    feet = [c for c in best.contacts if c.effector.endswith("foot")]
+    small = SupportModel(feet, best.mass, best.effector_limits, gravity=GRAVITY_VECTOR)
+    small.build_minkowski()
+    com = np.mean([c.position for c in feet], axis=0) + [0.0, 0.0, 0.9]
+    ours = small.evaluate(com).verdicts["minkowski"]
+    limits = {name: cap for name, cap in best.effector_limits.items() if name.endswith("foot")}
+    direct = evaluate(feet, com, best.mass, method="minkowski", effector_limits=limits,
+                      gravity=GRAVITY_VECTOR)
+    assert ours.strength_ratio == pytest.approx(direct.strength_ratio, rel=1e-6)
+
+
+def test_method_verdict_rejects_contradictions():
+    with pytest.raises(ValueError, match="contradicts"):
+        MethodVerdict("lp", "stable", 1.5)
+    with pytest.raises(ValueError, match="expected one of"):
+        MethodVerdict("lp", "fine", 0.5)
+    assert MethodVerdict("lp", "unstable", float("inf")).text == "unstable inf"
+
+
+def test_pyramid_and_force_geometry():
+    positions = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
+    normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    mu = np.array([0.4, 0.5])
+    segments = pyramid_segments(positions, normals, mu, edges=4, length=0.1)
+    assert segments.shape == (2 * 8, 2, 3)
+    for contact in range(2):
+        spokes = segments[contact * 8: contact * 8 + 4]
+        np.testing.assert_allclose(spokes[:, 0], np.tile(positions[contact], (4, 1)))
+        vectors = spokes[:, 1] - spokes[:, 0]
+        np.testing.assert_allclose(np.linalg.norm(vectors, axis=1), 0.1)
+        # each edge leans atan(mu) from the normal (the pyramid inscribed in the cone)
+        angles = np.arccos(vectors @ normals[contact] / 0.1)
+        np.testing.assert_allclose(angles, np.arctan(mu[contact]), atol=1e-12)
+    forces = np.array([[0.0, 0.0, 300.0], [0.5, 0.0, 0.0]])
+    arrows = force_segments(positions, forces, scale=0.001, minimum=1.0)
+    assert arrows.shape == (1, 2, 3)  # the 0.5 N force is not drawn
+    np.testing.assert_allclose(arrows[0, 1] - arrows[0, 0], [0.0, 0.0, 0.3])
+
+
+# -- the app ---------------------------------------------------------------------------------
+
+
+def test_app_steps_candidates_drags_the_com_and_moves_joints(caged_scene, solver, server):
+    from web.server import ViewerApp
+
+    app = ViewerApp(server, caged_scene, solver=solver, candidates=3)
+    try:
+        state = app.state()
+        first = app.candidates[0]
+        assert state.source == "candidate" and state.candidate_index == 0
+        assert state.label.startswith("candidate 1 of 3")
+        # the viewer's lp, from the candidate's contacts, equals the IK's own verdict
+        assert state.lp_ratio == pytest.approx(first.strength_ratio, rel=1e-6)
+        np.testing.assert_allclose(state.com, first.com, atol=1e-9)
+        assert app.candidate_panel.table.content.count("\n") == 1 + 3
+
+        app.select_candidate(2)
+        state = app.state()
+        assert state.candidate_index == 2 and state.label.startswith("candidate 3 of 3")
+        np.testing.assert_allclose(state.q, app.candidates[2].q)
+        assert int(app.candidate_panel.index.value) == 3
+
+        # far behind the ladder the hands cannot hold the robot
+        evaluation = app.drag_com(state.com + [-0.6, 0.0, 0.0])
+        state = app.state()
+        assert state.com_dragged and not state.com_in_region
+        assert state.verdicts["lp"].startswith("unstable")
+        assert evaluation.lp.strength_ratio > 1.0
+        assert "CoM dragged" in app.verdict_panel.source.content
+        app.reset_com()
+        assert not app.state().com_dragged
+        assert app.state().verdicts["lp"].startswith("stable")
+
+        joint = "left_elbow_pitch" if "left_elbow_pitch" in caged_scene.robot.joint_names \
+            else caged_scene.robot.joint_names[-1]
+        index = caged_scene.robot.joint_q_index(joint)
+        before = app.state().q
+        app.set_joint(joint, before[index] + 0.2)
+        state = app.state()
+        assert state.source == "edited" and "(edited)" in state.label
+        assert state.q[index] == pytest.approx(before[index] + 0.2)
+        np.testing.assert_allclose(state.com, caged_scene.center_of_mass(state.q), atol=1e-12)
+        # the edited pose's lp equals a direct evaluation of the scene's contacts at the new q
+        stance = caged_scene.parse_stance(state.stance)
+        contacts = caged_scene.contacts(state.q, stance)
+        direct = evaluate(contacts, state.com, caged_scene.robot.mass,
+                          effector_limits=caged_scene.effector_limits(stance),
+                          gravity=GRAVITY_VECTOR)
+        assert state.lp_ratio == pytest.approx(direct.strength_ratio, rel=1e-6)
+        assert state.last_update.kind == "joint" and state.last_update.total > 0
+        assert "update:" in app.verdict_panel.latency.content
+    finally:
+        app.close()
+
+
+def test_app_plays_a_plan(caged_scene, solver, server, plan_file):
+    from web.server import ViewerApp
+
+    timeline = Timeline(load_plan(plan_file))
+    app = ViewerApp(server, caged_scene, timeline=timeline, solver=solver)
+    try:
+        state = app.state()
+        assert state.source == "waypoint" and state.waypoint_index == 0
+        assert len(timeline) == 9 and len(timeline.moves) == 1
+        for index in (0, 3, len(timeline) - 1):
+            app.select_waypoint(index)
+            state = app.state()
+            waypoint = timeline.waypoint(index)
+            # recomputed from the plan's contacts, lp gives the ratio the plan stores
+            assert state.lp_ratio == pytest.approx(waypoint.strength_ratio, rel=1e-5)
+            np.testing.assert_allclose(state.q, waypoint.q, atol=1e-12)  # same joint order
+            assert int(app.plan_panel.slider.value) == index + 1
+        assert timeline.index_at(0.0) == 0 and timeline.index_at(-1.0) == 0
+        assert timeline.index_at(timeline.duration + 5.0) == len(timeline) - 1
+        assert timeline.moves[0].worst_ratio == max(
+            timeline.waypoint(i).strength_ratio for i in range(len(timeline)))
+        app.select_waypoint(0)
+        app.plan_panel.speed.value = 10.0
+        app.play(True)
+        deadline = time.time() + 20.0
+        while app.state().playing and time.time() < deadline:
+            time.sleep(0.05)
+        assert not app.state().playing
+        assert app.state().waypoint_index == len(timeline) - 1
+        assert app.plan_panel.play.label == "play"
+    finally:
+        app.close()
+
+
+def test_plan_errors_are_shown_and_name_the_field(caged_scene, solver, server, plan_file,
+                                                  tmp_path):
+    from web.server import ViewerApp
+
+    data = json.loads(plan_file.read_text())
+    data["segments"][1]["waypoints"][2]["q"] = data["segments"][1]["waypoints"][2]["q"][:5]
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match=r"segments\[1\]\.waypoints\[2\]\.q") as caught:
+        load_plan(broken)
+    app = ViewerApp(server, caged_scene, plan_error=str(caught.value), solver=solver,
+                    solve_on_start=False)
+    try:
+        assert app.state().plan_error == str(caught.value)
+        assert "segments[1].waypoints[2].q" in app.plan_panel.error.content
+        assert "plan error" in app.verdict_panel.source.content
+    finally:
+        app.close()
+
+
+def test_configuration_map_and_replay_files(tmp_path):
+    to_scene = configuration_map(["b", "a"], ["a", "b"])
+    np.testing.assert_allclose(to_scene(np.arange(9.0)), [0, 1, 2, 3, 4, 5, 6, 8, 7])
+    with pytest.raises(ViewerInputError, match="lacks"):
+        configuration_map(["a"], ["a", "b"])
+    good = tmp_path / "replay.json"
+    good.write_text(json.dumps({"segments": [
+        {"segment": 1, "predicted_strength_ratio": 0.34, "measured_strength_ratio": "inf",
+         "status": "fell"}]}))
+    (item,) = load_replay(good, 2)
+    assert (item.segment, item.predicted, item.measured, item.status) == (1, 0.34,
+                                                                          float("inf"), "fell")
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"segments": [{"segment": 5}]}))
+    with pytest.raises(ViewerInputError, match=r"segments\[0\]\.segment = 5"):
+        load_replay(bad, 2)
+    bad.write_text(json.dumps({"segments": [{"measured_strength_ratio": -1}]}))
+    with pytest.raises(ViewerInputError, match="measured_strength_ratio = -1"):
+        load_replay(bad, 2)
+
+
+# -- the command line --------------------------------------------------------------------------
+
+
+def test_check_port_refuses_a_busy_port_and_a_bad_host():
+    from rung.cli.view import check_port
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        with pytest.raises(PortInUseError, match=f"{port} is already in use") as caught:
+            check_port("127.0.0.1", port)
+        assert caught.value.value == port
+    check_port("127.0.0.1", port)  # free again
+    with pytest.raises(ViewerInputError, match="--port = 70000"):
+        check_port("127.0.0.1", 70000)
+    with pytest.raises(ViewerInputError, match=re.escape("--host = 'no.such.host.invalid'")):
+        check_port("no.such.host.invalid", 0)
+
+
+def test_rung_view_refuses_a_busy_port_with_exit_2():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        result = subprocess.run(
+            [sys.executable, "-m", "rung", "view", "--port", str(port)],
+            capture_output=True, text=True, timeout=120, cwd=ROOT,
+        )
+    assert result.returncode == 2, result.stderr
+    assert f"--port = {port}" in result.stderr and "already in use" in result.stderr
+
+
+def test_view_defaults_to_loopback():
+    from rung.cli import build_parser
+
+    args = build_parser().parse_args(["view"])
+    assert args.host == "127.0.0.1" and args.port == 8080 and args.plan is None
