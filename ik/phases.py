@@ -186,6 +186,7 @@ class PlacoProblem:
         self.placo_robot = placo_robot
         self.stance = stance
         self.pads = dict(pads)
+        self.torso_distance = torso_distance
         self.options = options
         weights = options.weights
         scene = placo_robot.scene

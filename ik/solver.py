@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ik.acceptance import SCENE_GRAVITY, judge, measure, measure_posture
+from ik.acceptance import SCENE_GRAVITY, judge, measure, measure_posture, touching_limits
 from ik.candidates import CandidateSpec, ScoreTerms, default_candidates, score
 from ik.com_target import chebyshev_centre
 from ik.errors import IKInputError
@@ -114,8 +114,8 @@ class StanceSolver:
             except ContactExtractionError as error:
                 logger.info("no CoM target: %s", error)
                 return None
-            region = com_region(contacts, self.scene.robot.mass,
-                                effector_limits=self.scene.effector_limits(stance),
+            limits = touching_limits(contacts, self.scene.effector_limits(stance))
+            region = com_region(contacts, self.scene.robot.mass, effector_limits=limits,
                                 gravity=SCENE_GRAVITY, tolerance=self.options.region_tolerance)
             if region.empty:
                 logger.info("stance %s holds no CoM at these contacts", stance)
