@@ -41,6 +41,8 @@ from scenes.errors import (
 )
 from scenes.force_limits import (
     BODY_PREFIX,
+    FEET,
+    HANDS,
     Effector,
     EffectorError,
     ForceLimits,
@@ -58,8 +60,10 @@ from scenes.world import World, WorldObject, build_world
 
 __all__ = [
     "BODY_PREFIX",
+    "FEET",
     "FINGERS_SUFFIX",
     "GRAVITY",
+    "HANDS",
     "LIMBS",
     "CageConfig",
     "Collision",
