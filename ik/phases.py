@@ -70,7 +70,7 @@ class IKStep:
 
     Attributes:
         phase: The phase the step was taken in.
-        iteration: Step number, from 1, over all phases.
+        iteration: Step number, from 1, over all phases (steps placo took).
         q: Configuration after the step, shape (nq,) [m, -, rad] (a read-only copy).
         pad_errors: Each holding pad's error from its final target.
         com: Centre of mass after the step, shape (3,) [m].
@@ -117,7 +117,9 @@ class ReachResult:
 
     Attributes:
         q: Final configuration, shape (nq,) (the last one placo accepted), quaternion unit.
-        iterations: Steps taken over all phases.
+        iterations: Steps placo took over all phases (a step it failed or that was undone
+            after an infeasible hard step does not count; those count against
+            ``max_iterations``).
         phases: Steps per phase, in the order the phases ran.
         aim: The CoM aim of the balance phase (None if it did not run).
         pads_hard: Whether the pad tasks were hard at the end.
@@ -329,20 +331,21 @@ def run_phases(
     iterations = 0
     error: PlacoSolveError | None = None
 
-    def record(taken_in: Phase, iteration: int, errors: tuple[PadError, ...]) -> None:
+    def record(taken_in: Phase, errors: tuple[PadError, ...]) -> None:
+        nonlocal iterations
+        iterations += 1
         steps[taken_in] = steps.get(taken_in, 0) + 1
         if on_step is not None:
-            on_step(IKStep(taken_in, iteration, problem.q, errors, problem.com()))
+            on_step(IKStep(taken_in, iterations, problem.q, errors, problem.com()))
 
-    for iteration in range(1, options.max_iterations + 1):
-        iterations = iteration
-        if iteration % reach.cull_every == 1 or reach.cull_every == 1:
+    for attempt in range(1, options.max_iterations + 1):
+        if attempt % reach.cull_every == 1 or reach.cull_every == 1:
             problem.placo_robot.cull_pairs(problem.q, problem.stance, reach.cull_reach)
         problem.move_targets()
         previous = problem.q
         taken_in = phase
         try:
-            problem.solve_step(taken_in, iteration)
+            problem.solve_step(taken_in, iterations + 1)
         except PlacoSolveError as failure:
             if not (hard and failure.failure.recoverable):
                 error = failure
@@ -373,11 +376,11 @@ def run_phases(
                 since_best += 1
                 if since_best >= reach.stall_steps:
                     stalled = True
-                    record(taken_in, iteration, errors)
+                    record(taken_in, errors)
                     break
         step = float(np.max(np.abs(problem.q - previous)))
         still = still + 1 if step < reach.still_step else 0
-        record(taken_in, iteration, errors)
+        record(taken_in, errors)
         if (hard or relaxed) and not balancing and converged:
             aim = aim_at(problem.q)
             if aim is None:
@@ -393,15 +396,14 @@ def run_phases(
         # the pads went soft on the way: let them settle without the CoM's pull
         problem.remove_com()
         for _ in range(reach.settle_iterations):
-            iterations += 1
             previous = problem.q
             try:
-                problem.solve_step(Phase.SETTLE, iterations)
+                problem.solve_step(Phase.SETTLE, iterations + 1)
             except PlacoSolveError as failure:
                 error = failure
                 problem.set_q(previous)
                 break
-            record(Phase.SETTLE, iterations, problem.pad_errors())
+            record(Phase.SETTLE, problem.pad_errors())
     q = problem.q
     q[3:7] /= np.linalg.norm(q[3:7])
     order = [p for p in Phase if p in steps]
