@@ -18,7 +18,7 @@ from __future__ import annotations
 import logging
 from collections import OrderedDict
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import coal
 import numpy as np
@@ -225,6 +225,11 @@ class CollisionChecker:
             self._prepared.popitem(last=False)
         return prepared
 
+    @property
+    def prepared_count(self) -> int:
+        """How many prepared whitelists the cache holds now."""
+        return len(self._prepared)
+
     def _apply(self, prepared: PreparedChecker) -> None:
         """Make ``prepared``'s whitelist the active one (one copy of its mask)."""
         if prepared is self._applied:
@@ -312,6 +317,7 @@ class CollisionChecker:
         return best
 
 
+@dataclass(frozen=True, eq=False)
 class PreparedChecker:
     """A :class:`CollisionChecker` with one whitelist prepared: get it from
     :meth:`CollisionChecker.for_pairs` (or ``Scene.prepared_checker``), keep it, query it.
@@ -326,22 +332,10 @@ class PreparedChecker:
         active: Per collision pair of the geometry model, whether it is checked, shape (p,).
     """
 
-    __slots__ = ("active", "allowed", "checker", "matrix")
-
-    def __init__(
-        self,
-        checker: CollisionChecker,
-        allowed: frozenset[tuple[str, str]],
-        matrix: np.ndarray,
-        active: np.ndarray,
-    ) -> None:
-        self.checker = checker
-        self.allowed = allowed
-        self.matrix = matrix
-        self.active = active
-
-    def __repr__(self) -> str:
-        return f"PreparedChecker({len(self.allowed)} allowed pairs)"
+    checker: CollisionChecker = field(repr=False)
+    allowed: frozenset[tuple[str, str]]
+    matrix: np.ndarray = field(repr=False)
+    active: np.ndarray = field(repr=False)
 
     def is_collision_free(self, q: np.ndarray, *, margin: float = 0.0) -> bool:
         """True if no checked, non-allowed pair is closer than ``margin`` [m].

@@ -46,7 +46,7 @@ def test_an_evicted_prepared_checker_still_answers(stand_on_rung):
     links = [link for link in scene.robot.link_names if link in scene.collision.owner]
     for k in range(PREPARED_CACHE_SIZE + 1):
         scene.collision.for_pairs({(links[k % len(links)], f"rung_{1 + k // len(links)}")})
-    assert len(scene.collision._prepared) == PREPARED_CACHE_SIZE
+    assert scene.collision.prepared_count == PREPARED_CACHE_SIZE
     assert scene.collision.for_pairs(prepared.allowed) is not prepared  # it was dropped
     assert prepared.is_collision_free(q)
     assert not scene.prepared_checker(None).is_collision_free(q)
