@@ -92,6 +92,7 @@ class CollisionChecker:
         self._applied: PreparedChecker | None = None
         self._active = np.ones(len(self._pair_first), dtype=bool)
         self._margin: float | None = None
+        self._margin_matrices: dict[float, np.ndarray] = {}
         self._set_margin(0.0)
         self._apply(self.for_pairs(()))
 
@@ -243,10 +244,13 @@ class CollisionChecker:
             return
         if not (np.isfinite(margin) and margin >= 0.0):
             raise ValueError(f"collision margin must be >= 0 [m], got {margin}")
-        n = self.geometry_model.ngeoms
-        self.geometry_data.setSecurityMargins(
-            self.geometry_model, np.full((n, n), float(margin)), True, True
-        )
+        matrix = self._margin_matrices.get(margin)
+        if matrix is None:
+            n = self.geometry_model.ngeoms
+            matrix = np.full((n, n), float(margin))
+            if len(self._margin_matrices) < 16:  # planners alternate a few margins
+                self._margin_matrices[margin] = matrix
+        self.geometry_data.setSecurityMargins(self.geometry_model, matrix, True, True)
         self._margin = margin
 
     # -- queries -----------------------------------------------------------------------------
