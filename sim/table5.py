@@ -2,9 +2,10 @@
 
 Eq 8 counts the points of a complete Minkowski-sum CWS over point contacts; Table V compares
 sums over every rigid link with sums over end-effector hulls for DRC Hubo. Here both are
-computed, the small cases are checked by enumerating actual Minkowski sums, and every
-estimator is timed on one ladder stance, including the explicit Minkowski sum the counts warn
-about.
+computed next to the correct bound ``(r + 1)^n - 1`` (Eq 8 undercounts: rung's own four-contact
+ladder sum has more hull vertices than Eq 8's 191), Table V's first rows are checked by
+building actual Minkowski sums, and every estimator is timed on one ladder stance, including
+the explicit Minkowski sum the counts warn about.
 """
 
 from __future__ import annotations
@@ -17,9 +18,9 @@ from sim.report import Progress, Report, markdown_table, no_progress
 from stability import (
     ContactSet,
     cumulative_minkowski_counts,
-    enumerated_vertex_count,
     evaluate,
     minkowski_hull,
+    minkowski_point_bound,
     minkowski_vertex_count,
 )
 from stability.examples import ladder_stance
@@ -77,15 +78,15 @@ def run_table5(*, quick: bool = False, progress: Progress = no_progress) -> Repo
     """Compute, check and time; ``quick`` times fewer repeats."""
     eq8 = []
     for n in range(1, 7):
-        row = {
-            "contacts": n,
-            "edges_4": minkowski_vertex_count(n, 4),
-            "mu_0": minkowski_vertex_count(n, 1),
-        }
-        if n <= 5:
-            row["edges_4_enumerated"] = enumerated_vertex_count(n, 4)
-            row["mu_0_enumerated"] = enumerated_vertex_count(n, 1)
-        eq8.append(row)
+        eq8.append(
+            {
+                "contacts": n,
+                "edges_4": minkowski_vertex_count(n, 4),
+                "edges_4_bound": minkowski_point_bound(n, 4),
+                "mu_0": minkowski_vertex_count(n, 1),
+                "mu_0_bound": minkowski_point_bound(n, 1),
+            }
+        )
     progress(1, 3, "table5: Eq 8")
     counts = [k for _, k in TABLE_V_BODIES]
     links = cumulative_minkowski_counts(counts)
@@ -122,6 +123,7 @@ def run_table5(*, quick: bool = False, progress: Progress = no_progress) -> Repo
             "edges": 4,
             "minkowski_hull_vertices": vertices,
             "eq8_prediction": minkowski_vertex_count(len(contacts), 4),
+            "correct_bound": minkowski_point_bound(len(contacts), 4),
         },
         "timings": timings,
     }
@@ -133,9 +135,9 @@ def _markdown(data: dict) -> str:
         [
             r["contacts"],
             r["edges_4"],
-            r.get("edges_4_enumerated", "-"),
+            r["edges_4_bound"],
             r["mu_0"],
-            r.get("mu_0_enumerated", "-"),
+            r["mu_0_bound"],
         ]
         for r in data["eq8"]
     ]
@@ -174,9 +176,20 @@ def _markdown(data: dict) -> str:
             "",
             "## Eq 8: points of a complete Minkowski-sum CWS",
             "",
-            markdown_table(["contacts", "4 edges", "enumerated", "mu = 0", "enumerated"], eq8_rows),
+            markdown_table(
+                [
+                    "contacts",
+                    "4 edges, Eq 8 (the paper's formula)",
+                    "4 edges, correct bound (r+1)^n - 1",
+                    "mu = 0, Eq 8",
+                    "mu = 0, bound 2^n - 1",
+                ],
+                eq8_rows,
+            ),
             "",
-            "The paper: 191 points for 4 contacts with 4 edges, 15 with mu = 0.",
+            "The paper: 191 points for 4 contacts with 4 edges, 15 with mu = 0. Eq 8 counts "
+            "multisets of edges, but a contact adds at most one of its edges to a point of the "
+            "sum of {0, edges}, which has up to (r+1)^n - 1 points; with mu = 0 the two agree.",
             "",
             "## Table V: sums over links vs over end-effectors",
             "",
@@ -197,9 +210,10 @@ def _markdown(data: dict) -> str:
             "",
             "## Every estimator on one ladder stance",
             "",
-            f"Four contacts (one per limb) with 4-edge pyramids; Eq 8 predicts "
-            f"{stance['eq8_prediction']} sum points and the explicit Minkowski sum's hull has "
-            f"{stance['minkowski_hull_vertices']} vertices.",
+            f"Four contacts (one per limb) with 4-edge pyramids: the explicit Minkowski sum's "
+            f"hull has {stance['minkowski_hull_vertices']} vertices, against Eq 8's "
+            f"{stance['eq8_prediction']} points and the correct bound of "
+            f"{stance['correct_bound']}.",
             "",
             markdown_table(["method", "median time [ms]", "stable", "strength ratio"], t_rows),
             "",

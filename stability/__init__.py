@@ -12,14 +12,18 @@ from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.counts import (
     cumulative_minkowski_counts,
-    enumerated_vertex_count,
+    minkowski_point_bound,
     minkowski_vertex_count,
 )
 from stability.errors import (
+    FieldError,
+    InputError,
     NotApplicableError,
+    SolverError,
     StabilityError,
     StabilityInputError,
     TooManyVerticesError,
+    UnknownEffectorError,
     UnknownMethodError,
 )
 from stability.evaluate import evaluate
@@ -29,36 +33,41 @@ from stability.minkowski import minkowski_hull, minkowski_sum_vertices
 from stability.polygon import ConvexPolygon, PlaneFrame
 from stability.pyramid import edge_directions, face_normals, tangent_basis
 from stability.verdict import Verdict
-from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench
+from stability.wrench import DEFAULT_GRAVITY, STANDARD_GRAVITY, disturbance_wrench
 from stability.zmp import SupportPolygon, support_polygon, zero_moment_point
 
 __all__ = [
     "DEFAULT_GRAVITY",
     "METHODS",
+    "STANDARD_GRAVITY",
     "CoMRegion",
     "Contact",
     "ContactSet",
     "ConvexPolygon",
+    "FieldError",
     "ForceLimitedProblem",
+    "InputError",
     "Method",
     "NotApplicableError",
     "PlaneFrame",
+    "SolverError",
     "StabilityError",
     "StabilityInputError",
     "Support",
     "SupportPolygon",
     "TooManyVerticesError",
+    "UnknownEffectorError",
     "UnknownMethodError",
     "Verdict",
     "com_region",
     "cumulative_minkowski_counts",
     "disturbance_wrench",
     "edge_directions",
-    "enumerated_vertex_count",
     "evaluate",
     "face_normals",
     "get_method",
     "minkowski_hull",
+    "minkowski_point_bound",
     "minkowski_sum_vertices",
     "minkowski_vertex_count",
     "support_polygon",

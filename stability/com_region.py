@@ -15,10 +15,9 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import daqp
 import numpy as np
-from scipy.optimize import linprog
 
+from stability.backend import DaqpLinearProgram, LinearProgram
 from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import StabilityError, StabilityInputError
@@ -28,9 +27,6 @@ from stability.validation import positive, vector, whole
 from stability.wrench import DEFAULT_GRAVITY, skew
 
 logger = logging.getLogger(__name__)
-
-_INF = 1e30
-_EQUALITY = 5
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,33 +65,43 @@ class CoMRegion:
 
 
 class _DirectionalLP:
-    """max d . u over the stance's equilibrium constraints, with the CoM at o + axes^T u."""
+    """max d . u over the stance's equilibrium constraints, with the CoM at o + axes^T u.
+
+    The variables are the support LP's edge weights (:meth:`ForceLimitedProblem.primal_system`,
+    every cap at its physical value, ``s = 1``) and the CoM's two in-plane coordinates; the
+    LP is solved and checked by :class:`stability.backend.DaqpLinearProgram`.
+    """
 
     def __init__(self, contact_set: ContactSet, mass: float, gravity: np.ndarray, axes):
-        problem = ForceLimitedProblem(contact_set)
-        wrench_rows, rows, upper, lower, sense = problem.constraint_system()
-        scale = problem.wrench_scale
-        # Contacts must apply (-m g, m g x (axes^T u)) about the reference: move the u terms
-        # to the left, so the equality reads [W | C] (g, s, u) = (-m g, 0) / scale.
+        load = mass * float(np.linalg.norm(gravity))
+        G, cap_rows, scale = ForceLimitedProblem(contact_set).primal_system(load)
+        m = G.shape[1]
+        # Contacts must apply (-m g, m g x (axes^T c)) about the reference: move the c terms
+        # to the left, so the equality reads [G | C] (u, c) = (-m g, 0) / scale.
         com_columns = np.zeros((6, 2))
         com_columns[3:] = -(mass * skew(gravity)[0] @ axes.T) / scale[3:, None]
-        equality = np.hstack([wrench_rows, com_columns])
+        equality = np.hstack([G, com_columns])
         target = np.r_[-mass * gravity, np.zeros(3)] / scale
+        # Few contacts make Newton-Euler rank-deficient: keep an independent set of rows.
         reduction = independent_rows(equality)
         #: False when no CoM can be held (the load is outside the contacts' wrench span).
         self.possible = consistent(reduction, target)
-        n_eq = len(reduction)
-        fix_s = np.zeros((1, equality.shape[1]))
-        fix_s[0, wrench_rows.shape[1] - 1] = 1.0  # s = 1: every limit at its physical value
-        self.A = np.vstack(
-            [reduction @ equality, np.hstack([rows, np.zeros((len(rows), 2))]), fix_s]
+        lp = LinearProgram(
+            A_eq=reduction @ equality,
+            b_eq=reduction @ target,
+            A_ub=np.hstack([cap_rows, np.zeros((len(cap_rows), 2))]),
+            b_ub=np.ones(len(cap_rows)),
+            lower=np.r_[np.zeros(m), -np.inf, -np.inf],
+            upper=np.full(m + 2, np.inf),
         )
-        self.upper = np.r_[reduction @ target, upper, 1.0]
-        self.lower = np.r_[reduction @ target, lower, 1.0]
-        self.sense = np.r_[np.full(n_eq, _EQUALITY), sense, _EQUALITY].astype(np.int32)
-        self.n = self.A.shape[1]
+        self._solver = DaqpLinearProgram(lp, "CoM-region LP")
+        self.n = lp.size
         self.count = 0
-        self._model = None
+
+    @property
+    def fallbacks(self) -> int:
+        """LPs answered by HiGHS (daqp's answer failed its check, or said infeasible)."""
+        return self._solver.fallbacks
 
     def support(self, direction: np.ndarray) -> np.ndarray | None:
         """The feasible u maximising ``direction . u``, or None when the stance holds no CoM."""
@@ -104,43 +110,8 @@ class _DirectionalLP:
             return None
         cost = np.zeros(self.n)
         cost[-2:] = -direction
-        try:
-            if self._model is None:  # one workspace for every direction: only the cost changes
-                self._model = daqp.Model()
-                self._model.settings = {"eps_prox": 1e-3}  # proximal iterations: H is zero
-                self._model.setup(np.zeros((self.n, self.n)), cost, self.A, self.upper,
-                                  self.lower, self.sense)
-            else:
-                self._model.update(f=cost)
-            x, _, flag, _ = self._model.solve()
-        except RuntimeError as error:  # daqp refused the set-up (e.g. dependent equalities)
-            logger.debug("daqp LP failed (%s); using HiGHS for direction %s", error, direction)
-            return self._support_exact(cost)
-        if flag in (1, 2):
-            return x[-2:].copy()
-        if flag == -1:
-            return None
-        logger.debug("daqp LP flag %d; using HiGHS for direction %s", flag, direction)
-        return self._support_exact(cost)
-
-    def _support_exact(self, cost: np.ndarray) -> np.ndarray | None:
-        equality = self.sense == _EQUALITY
-        has_upper = ~equality & (self.upper < _INF / 2)
-        has_lower = ~equality & (self.lower > -_INF / 2)
-        result = linprog(
-            cost,
-            A_ub=np.vstack([self.A[has_upper], -self.A[has_lower]]),
-            b_ub=np.concatenate([self.upper[has_upper], -self.lower[has_lower]]),
-            A_eq=self.A[equality],
-            b_eq=self.upper[equality],
-            bounds=[(None, None)] * self.n,
-            method="highs",
-        )
-        if result.status == 2:
-            return None
-        if result.status != 0:
-            raise StabilityError(f"HiGHS failed on a CoM-region LP: {result.message}")
-        return result.x[-2:].copy()
+        solution = self._solver.solve(cost)
+        return None if solution.infeasible else solution.x[-2:].copy()
 
 
 def com_region(
@@ -152,6 +123,7 @@ def com_region(
     gravity=DEFAULT_GRAVITY,
     tolerance: float = 1e-3,
     max_lps: int = 200,
+    allow_unused_limits: bool = False,
 ) -> CoMRegion:
     """Build the feasible CoM region of a fixed stance under gravity alone.
 
@@ -163,9 +135,13 @@ def com_region(
         gravity: Gravity vector [m/s^2], non-zero.
         tolerance: Largest distance of the true boundary beyond any edge [m].
         max_lps: Refinement budget; exceeding it raises :class:`StabilityError`.
+        allow_unused_limits: Accept limits of effectors that have no contact (one limit table
+            for many stances); by default such a limit is an error (a misspelt name).
     """
     start = time.perf_counter()
-    contact_set = ContactSet.build(contacts, effector_limits, edges)
+    contact_set = ContactSet.build(
+        contacts, effector_limits, edges, allow_unused_limits=allow_unused_limits
+    )
     mass = positive("mass", mass)
     gravity = vector("gravity", gravity)
     if np.linalg.norm(gravity) == 0.0:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from stability.contact import Contact
-from stability.errors import StabilityInputError
+from stability.errors import StabilityInputError, UnknownEffectorError
 from stability.pyramid import check_edges, edge_directions
 from stability.validation import positive
 from stability.wrench import edge_wrenches
@@ -27,7 +28,9 @@ class ContactSet:
         effectors: Effector names in order of first appearance.
         effector_index: For each contact, the index of its effector in ``effectors``, shape (n,).
         effector_limits: Caps on each effector's summed normal force [N]; only effectors named
-            here are capped (limits on effectors without contacts are dropped).
+            here are capped. Every name must belong to a contact unless the set was built
+            with ``allow_unused_limits=True`` (then limits of effectors without contacts
+            are dropped).
         edges: Sides of each friction pyramid.
         reference: Moment reference point, the mean contact position, shape (3,) [m].
     """
@@ -49,8 +52,16 @@ class ContactSet:
         contacts: Iterable[Contact],
         effector_limits: Mapping[str, float] | None = None,
         edges: int = 4,
+        *,
+        allow_unused_limits: bool = False,
     ) -> ContactSet:
-        """Validate and stack ``contacts``; raise :class:`StabilityInputError` on bad input."""
+        """Validate and stack ``contacts``; raise :class:`StabilityInputError` on bad input.
+
+        A limit in ``effector_limits`` whose effector no contact belongs to raises
+        :class:`UnknownEffectorError` (a misspelt name would silently remove a cap), unless
+        ``allow_unused_limits`` is True: a planner that passes one limit table for every
+        stance (a swinging limb has a limit but no contact) opts in with it.
+        """
         if isinstance(contacts, Contact):
             raise StabilityInputError("contacts must be a sequence of Contact, got one Contact")
         try:
@@ -68,17 +79,20 @@ class ContactSet:
                     f"got {type(contact).__name__}"
                 )
         edges = check_edges(edges)
-        effectors = tuple(dict.fromkeys(c.effector for c in contacts))
-        limits = _check_effector_limits(effector_limits, effectors)
+        index_of: dict[str, int] = {}
+        for contact in contacts:
+            index_of.setdefault(contact.effector, len(index_of))
+        effectors = tuple(index_of)
+        limits = _check_effector_limits(effector_limits, effectors, allow_unused_limits)
+        # Contacts are validated on construction: stack them without copying per field.
         positions = np.array([c.position for c in contacts])
-        reference = positions.mean(axis=0)
         fields = {
             "positions": positions,
             "normals": np.array([c.normal for c in contacts]),
             "mu": np.array([c.mu for c in contacts]),
             "max_force": np.array([c.max_force for c in contacts]),
-            "effector_index": np.array([effectors.index(c.effector) for c in contacts]),
-            "reference": reference,
+            "effector_index": np.array([index_of[c.effector] for c in contacts]),
+            "reference": positions.mean(axis=0),
         }
         for array in fields.values():
             array.setflags(write=False)
@@ -120,7 +134,7 @@ class ContactSet:
 
 
 def _check_effector_limits(
-    effector_limits: Mapping[str, float] | None, effectors: tuple[str, ...]
+    effector_limits: Mapping[str, float] | None, effectors: tuple[str, ...], allow_unused: bool
 ) -> dict[str, float]:
     if effector_limits is None:
         return {}
@@ -136,8 +150,27 @@ def _check_effector_limits(
                 f"effector_limits keys must be effector names (str), got {name!r}"
             )
         cap = positive(f"effector_limits[{name!r}]", cap)
-        # A limit on an effector with no contact constrains nothing (a swinging limb): keep
-        # only those in contact, so a planner may pass one limit table for every stance.
         if name in effectors:
             limits[name] = cap
+        elif not allow_unused:
+            raise unknown_effector(
+                name, effectors,
+                "pass allow_unused_limits=True to allow limits of limbs that are not in contact",
+            )
+        # else: a limit on an effector with no contact constrains nothing (a swinging limb)
     return limits
+
+
+def unknown_effector(name: str, effectors: tuple[str, ...], remedy: str) -> UnknownEffectorError:
+    """The error for a limit on ``name``, which no contact belongs to; ``remedy`` says what a
+    caller that means it (a limit on a limb not in contact) does instead."""
+    close = difflib.get_close_matches(name, effectors, n=1, cutoff=0.6)
+    suggestion = close[0] if close else None
+    hint = f"; did you mean {suggestion!r}?" if suggestion else ""
+    return UnknownEffectorError(
+        f"effector_limits names {name!r}, but no contact belongs to that effector; the "
+        f"contacts' effectors are {', '.join(map(repr, effectors))}{hint} ({remedy})",
+        name=name,
+        known=effectors,
+        suggestion=suggestion,
+    )

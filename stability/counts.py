@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import combinations, combinations_with_replacement
 from math import comb, prod
 
 from stability.validation import whole
 
 
 def minkowski_vertex_count(n_contacts: int, edges: int) -> int:
-    """Points of the complete Minkowski-sum CWS for ``n_contacts`` contacts (paper Eq 8).
+    """The paper's formula (Eq 8) for the points of a complete Minkowski-sum CWS.
 
     ``V = sum_{k=1..n} C(k + r - 1, k) C(n, k)`` with ``r = edges`` generators per contact:
     191 for 4 contacts with 4-sided pyramids, 15 for 4 frictionless contacts (``edges = 1``).
+    It undercounts: it counts multisets of edges, but one contact contributes at most one of
+    its edges to a point of the sum. See :func:`minkowski_point_bound` for the correct bound
+    (rung's own four-contact ladder sum has 384 hull vertices, above Eq 8's 191).
     """
     n = whole("n_contacts", n_contacts, minimum=1)
     r = whole("edges", edges, minimum=1)
@@ -31,14 +33,13 @@ def cumulative_minkowski_counts(generators: Sequence[int]) -> list[int]:
     return [prod(k + 1 for k in counts[: j + 1]) - 1 for j in range(len(counts))]
 
 
-def enumerated_vertex_count(n_contacts: int, edges: int) -> int:
-    """Eq 8 by enumeration rather than by formula: every non-empty set of contacts, times
-    every multiset of as many edges. Slow (exponential); for checking small cases."""
+def minkowski_point_bound(n_contacts: int, edges: int) -> int:
+    """Upper bound on the points (hence hull vertices) of a complete Minkowski-sum CWS.
+
+    Each contact contributes ``{0, e_1 .. e_r}`` to the sum, so the sum has at most
+    ``(r + 1)^n - 1`` points besides the origin: 624 for 4 contacts with 4 edges (Eq 8 says
+    191), and ``2^n - 1 = 15`` for 4 frictionless contacts (``edges = 1``, where Eq 8 agrees).
+    """
     n = whole("n_contacts", n_contacts, minimum=1)
     r = whole("edges", edges, minimum=1)
-    total = 0
-    for k in range(1, n + 1):
-        subsets = sum(1 for _ in combinations(range(n), k))
-        multisets = sum(1 for _ in combinations_with_replacement(range(r), k))
-        total += subsets * multisets
-    return total
+    return (r + 1) ** n - 1

@@ -29,6 +29,7 @@ def evaluate(
     external_wrench=None,
     *,
     max_vertices: int = DEFAULT_MAX_VERTICES,
+    allow_unused_limits: bool = False,
 ) -> Verdict:
     """Decide whether ``contacts`` can support the robot's load.
 
@@ -38,13 +39,17 @@ def evaluate(
         mass: Total mass [kg].
         method: Estimator name, one of :data:`stability.METHODS` ("lp", "minkowski", "hull",
             "cone", "zmp").
-        effector_limits: Cap on each named effector's summed normal force [N].
+        effector_limits: Cap on each named effector's summed normal force [N]. Every name
+            must be the effector of some contact (a misspelt name raises
+            :class:`UnknownEffectorError` with a suggestion) unless ``allow_unused_limits``.
         edges: Sides of each friction pyramid (>= 3); see :mod:`stability.pyramid`.
         gravity: Gravity vector [m/s^2].
         com_acceleration: CoM acceleration [m/s^2]; None for a static pose.
         angular_momentum_rate: Rate of angular momentum about the CoM [N m].
         external_wrench: External (force [N], moment about the CoM [N m]), shape (6,).
         max_vertices: Budget of the ``minkowski`` method's explicit sum.
+        allow_unused_limits: Accept (and ignore) limits of effectors without contacts: for a
+            planner that passes one limit table for every stance.
 
     Returns:
         The :class:`Verdict`; ``strength_ratio`` scales with the load, so doubling ``mass``
@@ -53,10 +58,13 @@ def evaluate(
     Raises:
         StabilityInputError: an input is invalid (the message names it).
         UnknownMethodError: ``method`` is not registered.
+        UnknownEffectorError: ``effector_limits`` names an effector no contact belongs to.
         TooManyVerticesError: ``minkowski`` would exceed ``max_vertices``.
     """
     chosen = get_method(method)
-    contact_set = ContactSet.build(contacts, effector_limits, edges)
+    contact_set = ContactSet.build(
+        contacts, effector_limits, edges, allow_unused_limits=allow_unused_limits
+    )
     wrench = -disturbance_wrench(
         com,
         mass,
@@ -67,7 +75,10 @@ def evaluate(
         external_wrench=external_wrench,
     )
     start = time.perf_counter()
-    support = chosen.solve(contact_set, wrench, {"max_vertices": max_vertices})
+    # The load scale of the lp and cone rows: the weight, or the whole force when larger.
+    load = max(float(np.linalg.norm(wrench[:3])), mass * float(np.linalg.norm(gravity)))
+    options = {"max_vertices": max_vertices, "load": load if load > 0.0 else None}
+    support = chosen.solve(contact_set, wrench, options)
     elapsed = time.perf_counter() - start
     return verdict_of(support, chosen.name, contact_set, wrench, elapsed)
 
@@ -77,7 +88,9 @@ def verdict_of(
 ) -> Verdict:
     """Wrap a method's :class:`Support` into a :class:`Verdict`, measuring the residual."""
     residual = 0.0
-    if support.forces is not None:
+    if support.residual is not None:
+        residual = support.residual
+    elif support.forces is not None:
         applied = edge_wrenches(
             contact_set.positions, support.forces[:, None, :], contact_set.reference
         ).sum(axis=(0, 1))

@@ -13,9 +13,10 @@ import numpy as np
 
 from stability.contact import Contact
 from stability.validation import positive, whole
+from stability.wrench import STANDARD_GRAVITY
 
-#: Standard gravity [m/s^2].
-G = 9.81
+#: Standard gravity [m/s^2] (:data:`stability.STANDARD_GRAVITY`).
+G = STANDARD_GRAVITY
 
 
 def ladder_stance(

@@ -1,49 +1,73 @@
-"""The exact force-limited support test, solved as a small dense QP with daqp.
+"""The exact force-limited support test: an LP over pyramid-edge weights, bracketed by daqp.
 
-For contacts ``i`` with caps ``F_i`` [N], write each contact force as ``f_i = F_i g_i`` with
-``g_i`` inside the contact's friction pyramid. The strength ratio is the LP optimum
+For contacts ``i`` with caps ``F_i`` [N] and effector caps ``L_e`` [N], write each contact
+force as a non-negative combination of its pyramid's edges, ``f_i = P sum_j u_ij e_ij``, in
+units of the load ``P`` [N] (``m |g|``; the edges have unit normal component, so
+``n_i . f_i = P sum_j u_ij``). The strength ratio is the LP optimum
 
-    s* = min s  subject to  sum_i w_i(F_i g_i) = -w_d,  g_i in pyramid_i,
-                            n_i . g_i <= s  (every contact),
-                            sum_{i in e} F_i n_i . g_i <= s L_e  (every capped effector e).
+    s* = min s  subject to  G u = b  (Newton-Euler: the wrench divided by P),  u >= 0,
+                            (P / F_i) sum_j u_ij <= s  (every contact),
+                            (P / L_e) sum_{i in e} sum_j u_ij <= s  (every capped effector).
 
-daqp is a dual active-set solver for strictly convex QPs; it solves the LP's equivalent
+Every row is scaled by the load, not by the largest cap, so caps of any size leave the
+problem well conditioned; a cap above :data:`UNBOUNDED_CAP` times the load is left out of the
+solver's problem (it cannot bind unless the stance needs internal forces that large), but the
+reported ratio is always measured against every real cap.
 
-    min 1/2 s^2 + 1/2 eps |g|^2
+daqp solves the LP's dual, ``max b . y`` over ``G_ij . y <= (P / F_i) z_i + sum_e (P / L_e)
+z_e``, ``z >= 0``, ``sum z <= 1``, with a tiny regularisation, in 6 + (number of caps)
+variables. Every solve then measures, from the solver's output and in plain arithmetic:
 
-over the same constraints. Its ``s`` is feasible, so it is an upper bound on ``s*``; and since
-every pyramid edge satisfies ``|g_i|^2 <= (1 + mu_i^2)(n_i . g_i)^2``, the QP optimum also gives
-the lower bound ``s* >= s / sqrt(1 + eps K)`` with ``K = sum_i (1 + mu_i^2)``. Choosing
-``eps = 1e-5 / K`` keeps the two bounds within 5e-6 relative for any number of contacts;
-when they straddle 1 the stance is decided by an exact HiGHS LP instead, so ``stable`` is never
-decided by the regularisation.
+- a **lower bound** on ``s*``: the dual point, made exactly feasible, has ``b . y <= s*``
+  (weak duality);
+- an **upper bound**: the multipliers are edge weights, clipped to ``u >= 0``, so the forces
+  lie exactly in their pyramids; their Newton-Euler residual is checked against
+  :data:`~stability.backend.FEASIBILITY_TOLERANCE` times the load, and the ratio they use of
+  every cap is the upper bound.
+
+The answer is returned when both bounds lie on the same side of 1 by more than
+:data:`DECISION_WINDOW` and within :data:`RATIO_GAP` of each other; otherwise (residual above
+tolerance, bounds that straddle 1 or are far apart, an infeasibility not certified by a
+large lower bound) the same LP is solved exactly by HiGHS, whose answer passes the same
+residual check.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import daqp
 import numpy as np
-from scipy.optimize import linprog
 
+from stability.backend import DAQP_SOLVED, FEASIBILITY_TOLERANCE, INF, LinearProgram, solve_highs
 from stability.contact_set import ContactSet
-from stability.errors import StabilityError
-from stability.pyramid import face_normals, tangent_basis
-from stability.wrench import skew
+from stability.errors import StabilityInputError
+from stability.wrench import cross
 
 logger = logging.getLogger(__name__)
 
-#: Budget of the force regularisation: ``eps = REGULARIZATION / K`` (module docstring), so
-#: the QP's ratio is within ``REGULARIZATION / 2`` relative of the LP optimum.
-REGULARIZATION = 1e-5
+#: A cap above this multiple of the load is left out of the solver's problem [-].
+UNBOUNDED_CAP = 1e4
+#: Regularisation of the dual QP (on ``|y|^2 + |z|^2``); it makes the dual strictly convex
+#: and perturbs the multipliers' Newton-Euler residual by about this much (scaled).
+DUAL_REGULARIZATION = 1e-11
+#: daqp's primal tolerance on the dual's rows: tight, since the lower bound repairs every
+#: violation (daqp's default 1e-6 loosens the bound by about 1e-5 relative).
+DUAL_PRIMAL_TOLERANCE = 1e-9
+#: Both bounds must lie on one side of 1 by this much (relative) for the fast answer to
+#: decide ``stable``; otherwise HiGHS decides. Wider than the residual tolerance.
+DECISION_WINDOW = 1e-5
+#: Largest relative gap between the bounds of a fast answer; the reported ratio (the upper
+#: bound) is then within this of the optimum.
+RATIO_GAP = 1e-5
+#: A lower bound above this certifies that the load cannot be supported at any practical
+#: scale: reported as ``inf`` without an exact solve.
+UNSUPPORTABLE_RATIO = 1e6
 #: Relative singular value below which Newton-Euler rows count as dependent.
 RANK_TOLERANCE = 1e-10
-_INF = 1e30
-_EQUALITY = 5
-_SOLVED = (1, 2)
-_INFEASIBLE = -1
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,13 +79,18 @@ class Support:
             supported [-]; ``inf`` when no scale suffices.
         forces: Contact forces [N] that apply the wrench at that scale, shape (n, 3); None for
             methods that do not produce forces.
-        exact: False when ``strength_ratio`` is the QP's upper bound (within 5e-6 relative of
-            the LP optimum) rather than an exact LP optimum.
+        exact: False when ``strength_ratio`` is the fast path's upper bound (the ratio its
+            forces use, within :data:`RATIO_GAP` of the optimum) rather than an LP optimum.
+        lower_bound: A certified lower bound on the optimum [-] (equal to
+            ``strength_ratio`` for exact answers).
+        residual: Largest Newton-Euler error of ``forces`` [N or N m]; None when not measured.
     """
 
     strength_ratio: float
     forces: np.ndarray | None
     exact: bool = True
+    lower_bound: float | None = None
+    residual: float | None = None
 
 
 def independent_rows(rows: np.ndarray) -> np.ndarray:
@@ -79,195 +108,306 @@ def consistent(reduction: np.ndarray, target: np.ndarray) -> bool:
     return float(np.linalg.norm(residual)) <= 1e-9 * max(1.0, float(np.linalg.norm(target)))
 
 
+@lru_cache(maxsize=16)
+def _circle(edges: int) -> tuple[np.ndarray, np.ndarray]:
+    angles = 2.0 * np.pi * np.arange(edges) / edges
+    cos, sin = np.cos(angles), np.sin(angles)
+    cos.setflags(write=False)
+    sin.setflags(write=False)
+    return cos, sin
+
+
 class ForceLimitedProblem:
     """The support problem of one contact set, set up once and solved for many wrenches.
 
     Holds a daqp workspace (mutable, not thread-safe): a planner keeps one per stance and calls
-    :meth:`solve` for each disturbance. With ``capped=False`` it is the classic unbounded
-    cone test (no force limits).
+    :meth:`solve` (or :meth:`solve_many`) for each disturbance. With ``capped=False`` it is the
+    classic unbounded cone test: ``strength_ratio`` is 0 when the wrench is in the cone of the
+    contacts' pyramids, ``inf`` otherwise.
 
     Args:
         contact_set: The stance's contacts.
         capped: Whether force limits apply (the ``lp`` method) or not (``cone``).
+        load: The load's scale [N] (``m |g|``), which every row is divided by; default: the
+            force of the first wrench solved (its moment over the contacts' spread when the
+            force is zero).
     """
 
-    def __init__(self, contact_set: ContactSet, *, capped: bool = True) -> None:
+    def __init__(
+        self, contact_set: ContactSet, *, capped: bool = True, load: float | None = None
+    ) -> None:
         self.contact_set = contact_set
         self.capped = capped
-        n = len(contact_set)
-        self._force_scale = float(np.max(contact_set.max_force))
-        lever = contact_set.positions - contact_set.reference
-        self._length_scale = max(float(np.max(np.linalg.norm(lever, axis=1))), 1e-2)
-        self._n_vars = 3 * n + (1 if capped else 0)
-        self._wrench_rows, rows, upper, lower, sense = self._constraints(lever)
-        # Few contacts make Newton-Euler rank-deficient (two contacts cannot resist a moment
-        # about the line through them); keep an independent set of its rows for daqp.
-        self._reduction = independent_rows(self._wrench_rows)
-        n_eq = len(self._reduction)
-        self._A = np.vstack([self._reduction @ self._wrench_rows, rows])
-        self._upper = np.concatenate([np.zeros(n_eq), upper])
-        self._lower = np.concatenate([np.zeros(n_eq), lower])
-        self._sense = np.concatenate([np.full(n_eq, _EQUALITY, dtype=np.int32), sense])
-        self._n_eq = n_eq
-        #: Divisors of the Newton-Euler rows: force [N] then moment [N m].
-        self.wrench_scale = np.full(6, self._force_scale)
-        self.wrench_scale[3:] *= self._length_scale
-        self.wrench_scale.setflags(write=False)
-        mu_sum = float(np.sum(1.0 + contact_set.mu**2))  # K in the module docstring
-        eps = REGULARIZATION / mu_sum
-        diagonal = np.full(self._n_vars, eps if capped else 1.0)
-        if capped:
-            diagonal[-1] = 1.0
-        self._H = np.diag(diagonal)
-        self._f = np.zeros(self._n_vars)
-        #: The QP's ratio over the LP optimum is at most this factor (about 1 + 5e-6).
-        self.certified_factor = float(np.sqrt(1.0 + eps * mu_sum))
-        # Every wrench is producible when Newton-Euler keeps all 6 rows: skip the range check.
-        self._full_rank = self._n_eq == 6
-        # One daqp workspace per problem: set up once, then only the bounds change.
-        self._model = daqp.Model()
-        self._model.setup(self._H, self._f, self._A, self._upper, self._lower, self._sense)
-
-    def _constraints(self, lever: np.ndarray):
-        """Newton-Euler rows (6, n_vars), then the other rows over ``x = (g_1 .. g_n[, s])``
-        with their bounds and daqp senses."""
-        cs = self.contact_set
+        #: Solves answered by HiGHS rather than by the fast path.
+        self.fallbacks = 0
+        cs = contact_set
         n = len(cs)
-        blocks = []  # (rows, upper, lower, sense)
+        self._lever = cs.positions - cs.reference
+        self._length_scale = max(float(np.max(np.linalg.norm(self._lever, axis=1))), 1e-2)
+        # Pyramid edges: all of a rough contact's, one (its normal) for a frictionless one.
+        cos, sin = _circle(cs.edges)
+        normals = cs.normals
+        helper = np.zeros((n, 3))
+        use_y = np.abs(normals[:, 0]) > 0.9
+        helper[:, 0] = ~use_y
+        helper[:, 1] = use_y
+        t1 = cross(normals, helper)
+        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+        t2 = cross(normals, t1)
+        mu = cs.mu[:, None, None]
+        directions = normals[:, None, :] + mu * (
+            cos[None, :, None] * t1[:, None, :] + sin[None, :, None] * t2[:, None, :]
+        )  # (n, r, 3), the convention of stability.pyramid
+        if np.all(cs.mu > 0.0):
+            self._directions = directions.reshape(-1, 3)
+            self._owner = np.repeat(np.arange(n), cs.edges)
+        else:
+            keep = np.ones((n, cs.edges), dtype=bool)
+            keep[cs.mu == 0.0, 1:] = False
+            self._directions = directions[keep]
+            self._owner = np.nonzero(keep)[0]
+        m = len(self._owner)
+        # Newton-Euler over the edge weights: force rows, then moment rows over the spread.
+        G = np.empty((6, m))
+        G[:3] = self._directions.T
+        G[3:] = cross(self._lever[self._owner], self._directions).T / self._length_scale
+        self._G = G
+        #: ``owner[k] == i`` as a matrix (n, m): sums edge quantities per contact.
+        self._per_contact = np.zeros((n, m))
+        self._per_contact[self._owner, np.arange(m)] = 1.0
+        names = list(cs.effector_limits)
+        self._effector_caps = np.array([cs.effector_limits[name] for name in names])
+        self._per_effector = np.zeros((len(names), n))
+        for row, name in enumerate(names):
+            self._per_effector[row, cs.members(name)] = 1.0
+        self._load: float | None = None
+        self._model: daqp.Model | None = None
+        if load is not None:
+            self._prepare(float(load))
 
-        def rows_on_contacts(per_contact: np.ndarray, contacts: np.ndarray) -> np.ndarray:
-            """Rows (k, m, 3) acting on contacts ``contacts`` -> a (k * m, n_vars) matrix."""
-            out = np.zeros((len(contacts), per_contact.shape[1], n, 3))
-            out[np.arange(len(contacts)), :, contacts, :] = per_contact
-            flat = out.reshape(-1, 3 * n)
-            return np.hstack([flat, np.zeros((len(flat), self._n_vars - 3 * n))])
+    # -- set-up ----------------------------------------------------------------------------
 
-        # Newton-Euler: 3 force rows and 3 moment rows, in units of the largest cap. Bounds are
-        # set per query.
-        scaled = cs.max_force / self._force_scale
-        per_contact = np.concatenate(
+    @property
+    def load(self) -> float | None:
+        """The load scale [N] the rows are divided by; None before the first solve."""
+        return self._load
+
+    @property
+    def wrench_scale(self) -> np.ndarray:
+        """Divisors of the Newton-Euler rows, shape (6,): force [N] then moment [N m]."""
+        if self._load is None:
+            raise StabilityInputError("the problem has no load scale before its first solve")
+        scale = np.full(6, self._load)
+        scale[3:] *= self._length_scale
+        return scale
+
+    def _prepare(self, load: float) -> None:
+        if not (math.isfinite(load) and load > 0.0):
+            raise StabilityInputError(f"load must be a finite number > 0 [N], got {load!r}")
+        self._load = load
+        self._scale = np.full(6, load)
+        self._scale[3:] *= self._length_scale
+        cs = self.contact_set
+        m = len(self._owner)
+        # Caps the solver sees, as rows over the edge weights: (P / cap) * (edge sums) <= s.
+        contact_coef = load / cs.max_force
+        effector_coef = load / self._effector_caps if self.capped else np.zeros(0)
+        kept_contacts = np.flatnonzero(contact_coef >= 1.0 / UNBOUNDED_CAP)
+        kept_effectors = np.flatnonzero(effector_coef >= 1.0 / UNBOUNDED_CAP)
+        # cover (m, k): how much each kept cap's multiplier z covers each edge's dual row.
+        kc = len(kept_contacts)
+        cover = np.zeros((m, kc + len(kept_effectors)))
+        column_of = np.full(len(cs), -1)
+        column_of[kept_contacts] = np.arange(kc)
+        columns = column_of[self._owner]
+        edges = np.flatnonzero(columns >= 0)
+        cover[edges, columns[edges]] = contact_coef[self._owner[edges]]
+        for column, e in enumerate(kept_effectors, start=kc):
+            members = self._per_effector[e, self._owner] > 0.0
+            cover[members, column] = effector_coef[e]
+        self._cover = cover
+        self._cap_rows = np.vstack(
             [
-                scaled[:, None, None] * np.eye(3),
-                skew(lever) * (scaled / self._length_scale)[:, None, None],
-            ],
-            axis=1,
-        )  # (n, 6, 3)
-        wrench_rows = np.zeros((6, self._n_vars))
-        wrench_rows[:, : 3 * n] = per_contact.transpose(1, 0, 2).reshape(6, 3 * n)
-        # Friction pyramids: a_ij . g_i >= 0; a frictionless contact pushes along n_i only.
-        rough = np.flatnonzero(cs.mu > 0.0)
-        smooth = np.flatnonzero(cs.mu == 0.0)
-        if len(rough):
-            faces = face_normals(cs.normals[rough], cs.mu[rough], cs.edges)
-            blocks.append((rows_on_contacts(faces, rough), _INF, 0.0, 0))
-        if len(smooth):
-            t1, t2 = tangent_basis(cs.normals[smooth])
-            blocks.append((rows_on_contacts(np.stack([t1, t2], 1), smooth), 0.0, 0.0, _EQUALITY))
-            normal_rows = rows_on_contacts(cs.normals[smooth][:, None, :], smooth)
-            blocks.append((normal_rows, _INF, 0.0, 0))
-        if self.capped:
-            # Per-contact caps: n_i . g_i - s <= 0.
-            cap_rows = rows_on_contacts(cs.normals[:, None, :], np.arange(n))
-            cap_rows[:, -1] = -1.0
-            blocks.append((cap_rows, 0.0, -_INF, 0))
-            # Per-effector caps: sum_i (F_i / L_e) n_i . g_i - s <= 0.
-            for name, cap in cs.effector_limits.items():
-                members = cs.members(name)
-                weighted = (cs.max_force[members] / cap)[:, None] * cs.normals[members]
-                row = rows_on_contacts(weighted[:, None, :], members).sum(axis=0, keepdims=True)
-                row[0, -1] = -1.0
-                blocks.append((row, 0.0, -_INF, 0))
-        rows = np.vstack([block[0] for block in blocks])
-        sizes = [len(block[0]) for block in blocks]
-        upper = np.repeat([block[1] for block in blocks], sizes)
-        lower = np.repeat([block[2] for block in blocks], sizes)
-        sense = np.repeat([block[3] for block in blocks], sizes).astype(np.int32)
-        return wrench_rows, rows, upper, lower, sense
-
-    def _bounds(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """Constraint bounds with the Newton-Euler rows set to ``wrench`` (scaled); None when
-        ``wrench`` lies outside what the contacts can produce at all."""
-        target = np.asarray(wrench, dtype=float) / self.wrench_scale
-        if not (self._full_rank or consistent(self._reduction, target)):
-            return None
-        upper = self._upper.copy()
-        lower = self._lower.copy()
-        upper[: self._n_eq] = lower[: self._n_eq] = self._reduction @ target
-        return upper, lower
-
-    def constraint_system(self):
-        """``(wrench_rows, rows, upper, lower, sense)`` over ``x = (g_1 .. g_n[, s])``.
-
-        ``wrench_rows`` (6, n_vars) are Newton-Euler, to equal the wrench divided by
-        :attr:`wrench_scale`; the other ``rows`` hold ``lower <= rows x <= upper`` in daqp's
-        form (``sense`` 5 for equalities, 0 for inequalities). Returns copies.
-        """
-        return (
-            self._wrench_rows.copy(),
-            self._A[self._n_eq :].copy(),
-            self._upper[self._n_eq :].copy(),
-            self._lower[self._n_eq :].copy(),
-            self._sense[self._n_eq :].copy(),
+                contact_coef[kept_contacts, None] * self._per_contact[kept_contacts],
+                effector_coef[kept_effectors, None]
+                * (self._per_effector[kept_effectors] @ self._per_contact),
+            ]
+        )  # (k, m): the primal's cap rows over the edge weights
+        # Which kept cap repairs a violated dual row: the edge's own contact cap if kept,
+        # else an effector cap that covers it; -1 when none does.
+        repair = columns.copy()
+        for column in range(cover.shape[1] - 1, kc - 1, -1):
+            repair[(repair < 0) & (cover[:, column] > 0.0)] = column
+        self._repair = repair
+        k = cover.shape[1]
+        n_dual = 6 + k
+        rows = [np.hstack([self._G.T, -cover])]
+        upper = [np.zeros(m)]
+        lower = [np.full(m, -INF)]
+        if k:
+            budget = np.zeros((1, n_dual))
+            budget[0, 6:] = 1.0
+            rows.append(budget)
+            upper.append(np.ones(1))
+            lower.append(np.full(1, -INF))
+        self._dual_A = np.vstack(rows)
+        self._edge_rows = self._dual_A[:m]  # G_k . y - cover_k . z per edge
+        self._cost = np.zeros(6 + k)
+        self._n_edges = m
+        bound_upper = np.full(n_dual, INF)
+        bound_lower = np.concatenate([np.full(6, -INF), np.zeros(k)])
+        self._n_dual = n_dual
+        self._model = daqp.Model()
+        self._model.settings = {"primal_tol": DUAL_PRIMAL_TOLERANCE, "eps_prox": 0.0}
+        exit_flag, _ = self._model.setup(
+            np.eye(n_dual) * DUAL_REGULARIZATION,
+            np.zeros(n_dual),
+            self._dual_A,
+            np.concatenate([bound_upper, *upper]),
+            np.concatenate([bound_lower, *lower]),
+            np.zeros(n_dual + len(self._dual_A), dtype=np.int32),
         )
+        if exit_flag < 0:
+            logger.info("daqp refused the support QP's set-up (flag %d); HiGHS will solve it",
+                        exit_flag)
+            self._model = None
 
-    def _forces(self, x: np.ndarray) -> np.ndarray:
-        n = len(self.contact_set)
-        return x[: 3 * n].reshape(n, 3) * self.contact_set.max_force[:, None]
+    def _scaled(self, wrench) -> np.ndarray:
+        wrench = np.asarray(wrench, dtype=float)
+        if wrench.shape != (6,):
+            raise StabilityInputError(f"wrench must have shape (6,), got {wrench.shape}")
+        if self._load is None:
+            force = float(np.linalg.norm(wrench[:3]))
+            moment = float(np.linalg.norm(wrench[3:])) / self._length_scale
+            self._prepare(force if force > 0.0 else max(moment, 1.0))
+        return wrench / self._scale
 
-    def solve(self, wrench: np.ndarray) -> Support:
+    # -- answers ---------------------------------------------------------------------------
+
+    def _forces(self, u: np.ndarray) -> np.ndarray:
+        return self._load * (self._per_contact @ (u[:, None] * self._directions))
+
+    def _upper_bound(self, u: np.ndarray) -> float:
+        """The largest share of any real cap (kept or not) the edge weights ``u`` use."""
+        normal = self._load * (self._per_contact @ u)  # [N] per contact
+        ratio = float((normal / self.contact_set.max_force).max())
+        if len(self._effector_caps):
+            ratio = max(ratio, float((self._per_effector @ normal / self._effector_caps).max()))
+        return max(ratio, 0.0)
+
+    def _answer(self, ratio: float, u: np.ndarray | None, residual: float | None, exact: bool,
+                lower: float | None) -> Support:
+        if not self.capped:
+            ratio = 0.0 if math.isfinite(ratio) else math.inf
+            lower = ratio
+            exact = True
+        forces = None if u is None else self._forces(u)
+        if residual is not None:
+            residual *= self._load
+        return Support(ratio, forces, exact=exact, lower_bound=ratio if exact else lower,
+                       residual=residual)
+
+    def solve(self, wrench) -> Support:
         """Support ``wrench``, shape (6,) [N, N m].
 
         ``wrench`` is what the contacts must apply (``-w_d``), with moments about the contact
         set's reference point.
         """
-        bounds = self._bounds(wrench)
-        if bounds is None:
-            return Support(float("inf"), None)
-        upper, lower = bounds
-        self._model.update(bupper=upper, blower=lower)
-        x, _, flag, _ = self._model.solve()
-        if flag == _INFEASIBLE:
-            return Support(float("inf"), None)
-        if flag not in _SOLVED:
+        b = self._scaled(wrench)
+        if self._model is None:
+            return self._exact(b)
+        cost = self._cost
+        np.negative(b, out=cost[:6])
+        self._model.update(f=cost)
+        x, _, flag, info = self._model.solve()
+        if flag not in DAQP_SOLVED:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
-            return self.solve_exact(wrench)
-        if not self.capped:
-            return Support(0.0, self._forces(x))
-        ratio = max(float(x[-1]), 0.0)
-        if ratio / self.certified_factor <= 1.0 < ratio:
-            return self.solve_exact(wrench)
-        return Support(ratio, self._forces(x), exact=False)
+            return self._exact(b)
+        u = info["lam"][self._n_dual : self._n_dual + self._n_edges].clip(min=0.0)
+        residual = float(np.abs(self._G @ u - b).max())
+        if residual <= FEASIBILITY_TOLERANCE:
+            if not self.capped:  # forces in the cone: supported
+                return self._answer(0.0, u, residual, True, 0.0)
+            upper = self._upper_bound(u)
+            lower = self._lower_bound(b, x)
+            decided = upper <= 1.0 - DECISION_WINDOW or lower > 1.0 + DECISION_WINDOW
+            if decided and upper <= lower * (1.0 + RATIO_GAP):
+                return self._answer(upper, u, residual, False, lower)
+        elif self._lower_bound(b, x) >= UNSUPPORTABLE_RATIO:
+            # The contacts would need a million times their limits; the multipliers of an
+            # infeasible LP are meaningless, and the dual bound alone is the certificate.
+            return self._answer(math.inf, None, None, True, math.inf)
+        return self._exact(b)
 
-    def solve_exact(self, wrench: np.ndarray) -> Support:
+    def solve_many(self, wrenches) -> list[Support]:
+        """:meth:`solve` for each row of ``wrenches``, shape (k, 6) [N, N m]."""
+        wrenches = np.asarray(wrenches, dtype=float)
+        if wrenches.ndim != 2 or wrenches.shape[1] != 6:
+            raise StabilityInputError(
+                f"wrenches must have shape (k, 6), got {wrenches.shape}"
+            )
+        return [self.solve(wrench) for wrench in wrenches]
+
+    def _lower_bound(self, b: np.ndarray, x: np.ndarray) -> float:
+        """``s* >= b . y / sum z`` for the dual point ``(y, z)`` made exactly feasible."""
+        y = x[:6]
+        gain = float(b @ y)
+        if gain <= 0.0:
+            return 0.0
+        z = x[6:].clip(min=0.0)
+        deficit = self._edge_rows @ np.concatenate([y, z])
+        slack = 1e-12 * (1.0 + float(np.abs(y).max()))
+        short = deficit > slack
+        if short.any():
+            columns = self._repair[short]
+            if np.any(columns < 0):
+                return 0.0  # an uncapped edge's row is violated: no certificate
+            need = deficit[short] / self._cover[short, columns]
+            np.maximum.at(z, columns, z[columns] + need)
+        total = float(z.sum())
+        return gain / total if total > 0.0 else math.inf
+
+    def solve_exact(self, wrench) -> Support:
         """The same problem as an LP, solved by HiGHS through scipy: exact, ~100x slower."""
-        bounds = self._bounds(wrench)
-        if bounds is None:
-            return Support(float("inf"), None)
-        upper, lower = bounds
-        cost = np.zeros(self._n_vars)
-        if self.capped:
-            cost[-1] = 1.0
-        equality = self._sense == _EQUALITY
-        has_upper = ~equality & (upper < _INF / 2)
-        has_lower = ~equality & (lower > -_INF / 2)
-        problem = {
-            "A_ub": np.vstack([self._A[has_upper], -self._A[has_lower]]),
-            "b_ub": np.concatenate([upper[has_upper], -lower[has_lower]]),
-            "A_eq": self._A[equality],
-            "b_eq": upper[equality],
-            "bounds": [(None, None)] * self._n_vars,
-        }
-        # HiGHS's simplex can end undecided on nearly infeasible problems (statuses other than
-        # optimal and infeasible); its interior-point method then settles them.
-        for method in ("highs", "highs-ipm"):
-            result = linprog(cost, method=method, **problem)
-            if result.status in (0, 2):
-                break
-            logger.info("HiGHS (%s) did not decide the support LP: %s", method,
-                           result.message)
-        if result.status == 2:
-            return Support(float("inf"), None)
-        if result.status != 0:
-            raise StabilityError(f"HiGHS could not solve the support LP: {result.message}")
-        ratio = max(float(result.x[-1]), 0.0) if self.capped else 0.0
-        return Support(ratio, self._forces(result.x))
+        return self._exact(self._scaled(wrench))
+
+    def _exact(self, b: np.ndarray) -> Support:
+        self.fallbacks += 1
+        m = len(self._owner)
+        k = len(self._cap_rows)
+        A_ub = np.hstack([self._cap_rows, -np.ones((k, 1))])
+        lp = LinearProgram(
+            A_eq=np.hstack([self._G, np.zeros((6, 1))]),
+            b_eq=b,
+            A_ub=A_ub,
+            b_ub=np.zeros(k),
+            lower=np.zeros(m + 1),
+            upper=np.full(m + 1, np.inf),
+        )
+        cost = np.zeros(m + 1)
+        cost[-1] = 1.0
+        solution = solve_highs(cost, lp, "support LP")
+        if solution.infeasible:
+            return self._answer(math.inf, None, None, True, math.inf)
+        u = solution.x[:m]
+        residual = float(np.max(np.abs(self._G @ u - b)))
+        optimum = float(solution.x[-1])
+        upper = self._upper_bound(u)
+        # The forces use at least the LP's optimum; more only when a cap left out of the
+        # solver's problem binds (then the optimum is bracketed).
+        exact = upper <= optimum * (1.0 + 1e-9) + 1e-12
+        return self._answer(upper, u, residual, exact, min(optimum, upper))
+
+    # -- for other formulations (the CoM region) -------------------------------------------
+
+    def primal_system(self, load: float):
+        """``(G, cap_rows, wrench_scale)`` at load scale ``load`` [N]: Newton-Euler rows
+        (6, m) over the edge weights ``u`` (force ``load * sum u e``), the rows (k, m) of the
+        caps the solver keeps (each ``<= s``), and the divisors (6,) of the wrench."""
+        if self._load is None or self._load != load:
+            self._prepare(load)
+        return self._G.copy(), self._cap_rows.copy(), self.wrench_scale
+
+    def edge_forces(self, u: np.ndarray) -> np.ndarray:
+        """Contact forces [N], shape (n, 3), of edge weights ``u`` at the current load."""
+        return self._forces(np.asarray(u, dtype=float))

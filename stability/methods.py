@@ -37,11 +37,11 @@ class Method:
 
 
 def _lp(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:
-    return ForceLimitedProblem(contact_set).solve(wrench)
+    return ForceLimitedProblem(contact_set, load=options.get("load")).solve(wrench)
 
 
 def _cone(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:
-    return ForceLimitedProblem(contact_set, capped=False).solve(wrench)
+    return ForceLimitedProblem(contact_set, capped=False, load=options.get("load")).solve(wrench)
 
 
 def _hull(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:
@@ -57,7 +57,7 @@ def _minkowski(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Su
 METHODS: dict[str, Method] = {
     method.name: method
     for method in (
-        Method("lp", "exact force-limited test (daqp QP, certified)", _lp, True),
+        Method("lp", "exact force-limited test (daqp, bounds checked; HiGHS near 1)", _lp, True),
         Method(
             "minkowski", "paper's fix: Minkowski sum of per-effector hulls", _minkowski, True
         ),

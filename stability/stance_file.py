@@ -14,14 +14,16 @@ A stance file is one JSON object::
       ],
       "effector_limits": {"left_hand": 75.0},   # optional, [N] per effector
       "edges": 4,                                # optional, friction pyramid sides
-      "gravity": [0.0, 0.0, -9.81],              # optional, [m/s^2]
+      "gravity": [0.0, 0.0, -9.80665],           # optional, [m/s^2]
       "com_acceleration": [0.0, 0.0, 0.0],       # optional, [m/s^2]
       "angular_momentum_rate": [0.0, 0.0, 0.0],  # optional, [N m]
       "external_wrench": [0, 0, 0, 0, 0, 0]      # optional, [N, N m] about the CoM
     }
 
 Other top-level keys (such as the joint values a ``rung pose`` candidate carries) are ignored
-with a log message, except that a key that looks like a misspelt field is an error.
+with a log message, except that a key that looks like a misspelt field is an error. Every
+name in ``effector_limits`` must be the effector of some contact: a misspelt name would
+silently remove a cap, so it is an error with a did-you-mean suggestion.
 """
 
 from __future__ import annotations
@@ -33,11 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rung.json_file import read_json
 from stability.contact import Contact
-from stability.contact_set import ContactSet
+from stability.contact_set import ContactSet, unknown_effector
 from stability.errors import StabilityInputError
 from stability.evaluate import evaluate
+from stability.json_file import read_json
 from stability.validation import positive, vector
 from stability.verdict import Verdict
 from stability.wrench import DEFAULT_GRAVITY
@@ -142,6 +144,14 @@ def parse_stance(data, source: str = "<stance>") -> StanceFile:
             f"{source}: effector_limits must be an object of effector name -> cap [N], "
             f"got {_kind(limits)}"
         )
+    if limits:
+        effectors = tuple(dict.fromkeys(contact.effector for contact in contacts))
+        for name in limits:
+            if isinstance(name, str) and name not in effectors:
+                error = unknown_effector(
+                    name, effectors, "remove the limit if that limb is not in contact"
+                )
+                raise StanceFileError(f"{source}: {error}") from error
     try:
         stance = StanceFile(path=source, contacts=contacts, effector_limits=limits, **fields)
     except StabilityInputError as error:

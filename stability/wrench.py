@@ -11,8 +11,11 @@ import numpy as np
 
 from stability.validation import positive, vector
 
-#: Standard gravity as a world-frame vector [m/s^2].
-DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: Standard gravity, the one value of g in the whole project (CGPM 1901) [m/s^2].
+STANDARD_GRAVITY = 9.80665
+
+#: Standard gravity as a world-frame vector, pointing along -z [m/s^2].
+DEFAULT_GRAVITY = (0.0, 0.0, -STANDARD_GRAVITY)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -20,7 +23,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ``np.cross`` on the small arrays used here."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]

@@ -131,8 +131,8 @@ def test_force_reproduces_the_wrench_and_respects_every_cap():
             continue
         checked += 1
         s = verdict.strength_ratio
-        # daqp's primal tolerance (1e-6) applies to forces divided by the largest cap.
-        tol = 1e-6 * max(c.max_force for c in contacts)
+        # Forces are checked to 1e-6 of the load (rows are scaled by m g).
+        tol = 1e-6 * MASS * G
         wrench = np.zeros(6)
         for contact, force in zip(contacts, verdict.forces, strict=True):
             wrench += np.r_[force, np.cross(contact.position - com, force)]
@@ -141,7 +141,7 @@ def test_force_reproduces_the_wrench_and_respects_every_cap():
             tangential = np.linalg.norm(force - normal * contact.normal)
             assert tangential <= contact.mu * normal + tol
         np.testing.assert_allclose(
-            wrench, np.r_[-MASS * np.array([0, 0, -9.81]), 0, 0, 0], atol=1e-4
+            wrench, np.r_[-MASS * np.array([0, 0, -G]), 0, 0, 0], atol=1e-4
         )
         for name, cap in limits.items():
             total = sum(
@@ -294,14 +294,15 @@ def test_unknown_method_lists_the_valid_ones():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"mass": 0.0}, "mass must be > 0"),
-        ({"mass": float("nan")}, "mass must be a finite number"),
-        ({"com": [0, 0]}, r"com must have shape \(3,\)"),
-        ({"gravity": [0, 0, float("inf")]}, "gravity must be finite"),
+        ({"mass": 0.0}, r"mass.*0\.0.*> 0"),
+        ({"mass": float("nan")}, "mass.*finite"),
+        ({"com": [0, 0]}, r"com.*shape \(3,\)"),
+        ({"gravity": [0, 0, float("inf")]}, "gravity.*finite"),
         ({"edges": 2}, "edges .* must be an integer >= 3"),
-        ({"effector_limits": {"left_hand": -1.0}}, r"effector_limits\['left_hand'\] must be > 0"),
+        ({"effector_limits": {"left_hand": -1.0}}, r"effector_limits\['left_hand'\].*> 0"),
         ({"effector_limits": [1.0]}, "effector_limits must map effector names"),
-        ({"external_wrench": [0, 0, 0]}, r"external_wrench must have shape \(6,\)"),
+        ({"effector_limits": {"left_hnd": 50.0}}, "did you mean 'left_hand'"),
+        ({"external_wrench": [0, 0, 0]}, r"external_wrench.*shape \(6,\)"),
         ({"contacts": []}, "contacts must hold at least one Contact"),
         ({"contacts": ["foot"]}, r"contacts\[0\] must be a stability.Contact"),
     ],
@@ -313,10 +314,13 @@ def test_bad_inputs_are_named(kwargs, message):
         evaluate(**arguments)
 
 
-def test_limits_of_effectors_without_contacts_are_ignored():
+def test_limits_of_effectors_without_contacts_are_ignored_when_allowed():
     contacts = ladder_stance(1, limbs=("left_hand", "left_foot", "right_foot"))
+    table = {"right_hand": 1.0, "left_hand": 500.0}
+    with pytest.raises(StabilityInputError, match="'right_hand'"):
+        evaluate(contacts, [-0.1, 0.05, 0.8], MASS, effector_limits=table)
     with_swing = evaluate(
-        contacts, [-0.1, 0.05, 0.8], MASS, effector_limits={"right_hand": 1.0, "left_hand": 500.0}
+        contacts, [-0.1, 0.05, 0.8], MASS, effector_limits=table, allow_unused_limits=True
     )
     without = evaluate(contacts, [-0.1, 0.05, 0.8], MASS, effector_limits={"left_hand": 500.0})
     assert with_swing.strength_ratio == pytest.approx(without.strength_ratio)

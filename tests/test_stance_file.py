@@ -3,8 +3,9 @@ from pathlib import Path
 
 import pytest
 
-from stability import evaluate
+from stability import Contact
 from stability.stance_file import StanceFileError, load_stance_file, parse_stance
+from tests.test_lp import reference_ratio
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ladder_four_point.json"
 
@@ -13,15 +14,27 @@ def example_data():
     return json.loads(EXAMPLE.read_text())
 
 
-def test_example_loads_and_matches_direct_evaluation():
+def test_example_matches_an_independent_lp():
+    """The example (the paper's Eq 5 grip model in 3D): the file's lp ratio equals an LP
+    written independently over the JSON data, and the hull rejects what lp accepts."""
     stance = load_stance_file(EXAMPLE)
     data = example_data()
-    assert len(stance.contacts) == len(data["contacts"])
-    direct = evaluate(
-        stance.contacts, data["com"], data["mass"], effector_limits=data["effector_limits"]
-    )
-    assert stance.evaluate("lp").strength_ratio == pytest.approx(direct.strength_ratio)
-    assert 0.0 < direct.strength_ratio < 1.0
+    contacts = [Contact(**entry) for entry in data["contacts"]]
+    expected = reference_ratio(contacts, data["com"], data["mass"], data["effector_limits"])
+    verdict = stance.evaluate("lp")
+    assert verdict.strength_ratio == pytest.approx(expected, rel=1e-6)
+    assert verdict.stable and 0.5 < expected < 0.65
+    assert not stance.evaluate("hull").stable
+
+
+def test_misspelt_effector_limit_is_an_error_with_a_suggestion():
+    data = mutate(lambda d: d.update(effector_limits={"left_hnd": 117.72, "right_hand": 117.72}))
+    with pytest.raises(StanceFileError, match=r"stance.json: .*'left_hnd'.*did you mean 'left_hand'"):
+        parse_stance(data, source="stance.json")
+    unrelated = mutate(lambda d: d.update(effector_limits={"tail": 10.0}))
+    with pytest.raises(StanceFileError, match="'tail'") as info:
+        parse_stance(unrelated, source="stance.json")
+    assert "did you mean" not in str(info.value)
 
 
 def mutate(change):
@@ -34,8 +47,8 @@ def mutate(change):
     ("change", "message"),
     [
         (lambda d: d.pop("mass"), "missing required field 'mass'"),
-        (lambda d: d.update(mass="heavy"), "mass must be a number"),
-        (lambda d: d.update(com=[0, 0]), r"com must have shape \(3,\)"),
+        (lambda d: d.update(mass="heavy"), "mass = 'heavy': expected a number"),
+        (lambda d: d.update(com=[0, 0]), r"com = \[0, 0\]: expected an array of shape \(3,\)"),
         (lambda d: d.update(contacts=[]), "contacts must be a non-empty list"),
         (
             lambda d: d["contacts"][2].update(normal=[0, 0, 0]),
@@ -47,7 +60,7 @@ def mutate(change):
         (lambda d: d.update(effector_limits=[1]), "effector_limits must be an object"),
         (
             lambda d: d.update(effector_limits={"left_hand": 0}),
-            r"effector_limits\['left_hand'\] must be > 0",
+            r"effector_limits\['left_hand'\] = 0.0: expected a number > 0",
         ),
         (lambda d: d.update(edges=2), "edges"),
     ],

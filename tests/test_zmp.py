@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from stability import Contact, ContactSet, NotApplicableError, disturbance_wrench, support_polygon
+from stability import (
+    STANDARD_GRAVITY,
+    Contact,
+    ContactSet,
+    NotApplicableError,
+    disturbance_wrench,
+    support_polygon,
+)
 from stability.zmp import contact_plane, zero_moment_point
 
 MASS = 50.0
@@ -31,7 +38,7 @@ def test_zmp_with_acceleration_follows_the_cart_table_model():
     com = np.array([0.02, 0.01, 0.8])
     acceleration = np.array([0.5, -0.3, 0.2])
     point = zmp_of(flat_feet(), com, com_acceleration=acceleration)
-    expected = com[:2] - com[2] * acceleration[:2] / (9.81 + acceleration[2])
+    expected = com[:2] - com[2] * acceleration[:2] / (STANDARD_GRAVITY + acceleration[2])
     np.testing.assert_allclose(point[:2], expected, atol=1e-12)
 
 
