@@ -29,10 +29,10 @@ from scenes.robot import Robot
 from scenes.robot_file import LIMBS, load_robot_description, resolve_robot_file
 from scenes.stance import Hold, OnGround, OnRung, Stance
 from scenes.world import World, build_world
-from stability import Contact
+from stability import STANDARD_GRAVITY, Contact
 
-#: Standard gravity [m/s^2].
-GRAVITY = 9.80665
+#: Standard gravity [m/s^2]: stability's one constant (the same object).
+GRAVITY = STANDARD_GRAVITY
 #: How many (stance, allow) whitelists a Scene remembers.
 _WHITELIST_CACHE_SIZE = 256
 
@@ -292,6 +292,12 @@ class Scene:
         """Effector -> :meth:`effector_force_limit` for the limbs that hold something in
         ``stance`` (a hand contributes its palm and its fingers)."""
         return self._force_limits.effector_limits(limb for limb, _ in stance.items())
+
+    def contact_limits(self, contacts: Iterable[Contact]) -> dict[str, float]:
+        """Effector -> cap [N] for the effectors that have a point among ``contacts`` (what
+        ``stability`` accepts without ``allow_unused_limits``: a palm off its rung while its
+        fingers hook it has no cap to pass); ``body:<link>`` effectors are uncapped."""
+        return self._force_limits.contact_limits(contacts)
 
     def contacts(self, q: np.ndarray, stance: Stance) -> list[Contact]:
         """Contact points of every limb on its hold, for ``stance`` in configuration ``q``.

@@ -155,3 +155,13 @@ def test_gravity_is_the_standard_one():
     except ImportError:
         pytest.skip("stability.STANDARD_GRAVITY not there yet")
     assert scenes.GRAVITY is STANDARD_GRAVITY
+
+
+def test_contact_limits_cap_only_the_touching_effectors(open_scene):
+    q = _hook_grasp(open_scene, 6)
+    stance = Stance(left_hand=OnRung(6, 0.1))
+    contacts = open_scene.contacts(q, stance)
+    palm_off = [c for c in contacts if c.effector == "left_hand_fingers"]
+    assert open_scene.contact_limits(contacts) == open_scene.effector_limits(stance)
+    assert open_scene.contact_limits(palm_off) == {
+        "left_hand_fingers": open_scene.effector_limits(stance)["left_hand_fingers"]}
