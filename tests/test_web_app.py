@@ -175,23 +175,6 @@ def test_app_steps_candidates_drags_the_com_and_moves_joints(caged_scene, solver
         assert not app.state().com_dragged
         assert app.state().verdicts["lp"].startswith("stable")
 
-        joint = "left_elbow_pitch" if "left_elbow_pitch" in caged_scene.robot.joint_names \
-            else caged_scene.robot.joint_names[-1]
-        index = caged_scene.robot.joint_q_index(joint)
-        before = app.state().q
-        app.set_joint(joint, before[index] + 0.2)
-        state = app.state()
-        assert state.source == "edited" and "(edited)" in state.label
-        assert state.q[index] == pytest.approx(before[index] + 0.2)
-        np.testing.assert_allclose(state.com, caged_scene.center_of_mass(state.q), atol=1e-12)
-        # the edited pose's lp equals a direct evaluation of the scene's contacts at the new q
-        stance = caged_scene.parse_stance(state.stance)
-        contacts = caged_scene.contacts(state.q, stance)
-        direct = evaluate(contacts, state.com, caged_scene.robot.mass,
-                          effector_limits=caged_scene.effector_limits(stance),
-                          gravity=GRAVITY_VECTOR)
-        assert state.lp_ratio == pytest.approx(direct.strength_ratio, rel=1e-6)
-        assert state.last_update.kind == "joint" and state.last_update.total > 0
         assert "update:" in app.verdict_panel.latency.content
     finally:
         app.close()
@@ -218,6 +201,28 @@ def test_app_plays_a_plan(caged_scene, solver, server, plan_file):
         assert timeline.index_at(timeline.duration + 5.0) == len(timeline) - 1
         assert timeline.moves[0].worst_ratio == max(
             timeline.waypoint(i).strength_ratio for i in range(len(timeline)))
+        # the swing's left leg is free: bending its knee moves the CoM, not the contacts
+        app.select_waypoint(4)
+        index = caged_scene.robot.joint_q_index("left_knee")
+        before = app.state()
+        app.set_joint("left_knee", before.q[index] + 0.3)
+        state = app.state()
+        assert state.source == "edited" and "(edited)" in state.label
+        assert state.q[index] == pytest.approx(before.q[index] + 0.3)
+        np.testing.assert_allclose(state.com, caged_scene.center_of_mass(state.q), atol=1e-12)
+        assert np.linalg.norm(state.com - before.com) > 1e-3
+        # the edited pose's lp equals a direct evaluation of the scene's contacts at the new q
+        stance = caged_scene.parse_stance(state.stance)
+        contacts = caged_scene.contacts(state.q, stance)
+        limits = caged_scene.effector_limits(stance)
+        direct = evaluate(contacts, state.com, caged_scene.robot.mass,
+                          effector_limits={k: v for k, v in limits.items()
+                                           if k in {c.effector for c in contacts}},
+                          gravity=GRAVITY_VECTOR)
+        assert state.lp_ratio == pytest.approx(direct.strength_ratio, rel=1e-6)
+        assert state.lp_ratio != pytest.approx(before.lp_ratio, rel=1e-4)
+        assert state.last_update.kind == "joint" and state.last_update.total > 0
+
         app.select_waypoint(0)
         app.plan_panel.speed.value = 10.0
         app.play(True)

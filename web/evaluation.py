@@ -38,9 +38,10 @@ STATUSES = ("stable", "unstable", "not applicable", "refused", "pending", "faile
 #: Estimators the viewer evaluates at every update (``minkowski`` is built separately).
 LIVE_METHODS = tuple(name for name in METHODS if name != "minkowski")
 
-#: Default budget of the explicit Minkowski sum [points]: above it the method refuses (a
-#: four-limb ladder stance needs tens of thousands, and seconds of qhull even to refuse).
-MINKOWSKI_BUDGET = 2000
+#: Default budget of the explicit Minkowski sum [points]: above it the method refuses. A
+#: ladder stance's sum passes 1,000 candidate points at its third effector and 12,000 at its
+#: fourth; refusing at 1,000 costs about 0.06 s of qhull, at 2,000 about 1-1.5 s.
+MINKOWSKI_BUDGET = 1000
 
 
 @dataclass(frozen=True)

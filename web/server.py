@@ -35,18 +35,24 @@ logger = logging.getLogger(__name__)
 LATENCY_WINDOW = 50
 #: Playback frame period [s].
 PLAY_PERIOD = 0.05
-#: Clearance probe: pairs farther apart than this are not reported [m].
-CLEARANCE_PROBE = 0.2
+#: Clearance probe: pairs farther apart than this are not reported [m] (0.9 ms a check at
+#: 5 cm, 2.2 ms at 20 cm).
+CLEARANCE_PROBE = 0.05
+#: The explicit Minkowski sum is built once a pose has stayed this long [s], so a dragged
+#: slider does not queue qhull runs.
+MINKOWSKI_SETTLE = 0.3
 
 
 @dataclass(frozen=True)
 class UpdateTiming:
-    """Wall time of one update [s]: all of it (kinematics, contacts, estimators, drawing and
-    queuing the messages) and the estimators' share."""
+    """One update: its wall time [s] (kinematics, contacts, estimators, drawing and queuing the
+    messages), the estimators' share of it [s], and the CPU time of the updating thread [s]
+    (what the update costs when the machine is shared)."""
 
     kind: str
     total: float
     evaluation: float
+    cpu: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +94,16 @@ class ViewState:
     last_update: UpdateTiming | None
 
 
+class _Clock:
+    """Wall and thread CPU time at the start of an update."""
+
+    __slots__ = ("cpu", "wall")
+
+    def __init__(self) -> None:
+        self.wall = time.perf_counter()
+        self.cpu = time.thread_time()
+
+
 def _number(value: float, scale: float = 1.0, digits: int = 3) -> str:
     return f"{value * scale:.{digits}f}" if math.isfinite(value) else "inf"
 
@@ -122,7 +138,14 @@ class _MinkowskiWorker:
                     self._condition.wait()
                 if self._stopped:
                     return
-                support, self._wanted = self._wanted, None
+                support = self._wanted
+                # wait for the pose to settle: a newer one replaces this one
+                self._condition.wait(MINKOWSKI_SETTLE)
+                if self._stopped:
+                    return
+                if self._wanted is not support:
+                    continue
+                self._wanted = None
             try:
                 support.build_minkowski()
             except Exception:  # a bug here must not kill the viewer; the panel says "pending"
@@ -264,7 +287,7 @@ class ViewerApp:
 
     # -- showing a pose ------------------------------------------------------------------------
 
-    def _show(self, kind: str, start: float, *, q: np.ndarray, stance: Stance, contacts,
+    def _show(self, kind: str, start: _Clock, *, q: np.ndarray, stance: Stance, contacts,
               effector_limits, mass: float, source: str, label: str, metrics: str) -> None:
         """Show a new pose with its own contacts: prepare its support and evaluate its CoM."""
         self._source, self._label, self._metrics = source, label, metrics
@@ -287,7 +310,7 @@ class ViewerApp:
         if self._support is not None:
             self._minkowski.submit(self._support)
 
-    def _redraw(self, kind: str, start: float) -> None:
+    def _redraw(self, kind: str, start: _Clock) -> None:
         """Evaluate the current support at the current CoM and draw everything that depends
         on it; record the update's timing."""
         evaluation = None
@@ -297,16 +320,16 @@ class ViewerApp:
         self.contact_view.show(evaluation, com=self._com)
         heading = f"**{self._label}**" + (" (CoM dragged)" if self._com_dragged else "")
         self.verdict_panel.show(heading, evaluation, metrics=self._metrics, error=self._error)
-        timing = UpdateTiming(kind, time.perf_counter() - start,
-                              0.0 if evaluation is None else evaluation.compute_time)
+        timing = UpdateTiming(kind, time.perf_counter() - start.wall,
+                              0.0 if evaluation is None else evaluation.compute_time,
+                              time.thread_time() - start.cpu)
         self._timings.append(timing)
-        self.verdict_panel.show_latency(timing.total, timing.evaluation,
-                                        [t.total for t in self._timings])
+        self.verdict_panel.show_latency(timing, list(self._timings))
 
     def _minkowski_done(self, support: SupportModel) -> None:
         with self._lock:
             if support is self._support and self._com is not None:
-                self._redraw("minkowski", time.perf_counter())
+                self._redraw("minkowski", _Clock())
 
     # -- candidates ----------------------------------------------------------------------------
 
@@ -348,7 +371,7 @@ class ViewerApp:
     def select_candidate(self, index: int) -> None:
         """Show candidate ``index`` (0-based, best first) with its metrics."""
         with self._lock:
-            start = time.perf_counter()
+            start = _Clock()
             if not 0 <= index < len(self._candidates):
                 raise IndexError(f"candidate {index} out of range 0..{len(self._candidates) - 1}")
             self._candidate_index = index
@@ -379,7 +402,7 @@ class ViewerApp:
         with self._lock:
             if self.timeline is None:
                 raise IndexError("there is no plan to step through")
-            start = time.perf_counter()
+            start = _Clock()
             if not 0 <= index < len(self.timeline):
                 raise IndexError(f"waypoint {index} out of range 0..{len(self.timeline) - 1}")
             self._waypoint_index = index
@@ -446,7 +469,7 @@ class ViewerApp:
     def drag_com(self, com) -> PoseEvaluation | None:
         """Evaluate the shown pose's contacts with the CoM at ``com`` (shape (3,) [m])."""
         with self._lock:
-            start = time.perf_counter()
+            start = _Clock()
             if self._q is None:
                 return None
             self._com = np.array(com, dtype=float).reshape(3)
@@ -459,7 +482,7 @@ class ViewerApp:
         with self._lock:
             if self._q is None:
                 return
-            start = time.perf_counter()
+            start = _Clock()
             self._com = self.scene.center_of_mass(self._q)
             self._com_dragged = False
             self.robot_view.place_handle(self._com)
@@ -469,7 +492,7 @@ class ViewerApp:
         """Move one joint of the shown pose to ``value`` [rad or m]: the contacts are
         re-extracted from the scene for the pose's stance, and every verdict follows."""
         with self._lock:
-            start = time.perf_counter()
+            start = _Clock()
             if self._q is None or self._stance is None:
                 return None
             q = self._q.copy()

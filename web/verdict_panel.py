@@ -71,9 +71,12 @@ class VerdictPanel:
         self.table.content = verdict_html(evaluation, error=error)
         self.metrics.content = metrics
 
-    def show_latency(self, last: float, evaluation: float, recent: list[float]) -> None:
-        median = float(np.median(recent)) if recent else math.nan
+    def show_latency(self, last, recent) -> None:
+        """The last update's times and the median over ``recent`` (UpdateTimings)."""
+        median = float(np.median([t.total for t in recent])) if recent else math.nan
+        cpu = float(np.median([t.cpu for t in recent])) if recent else math.nan
         self.latency.content = (
-            f"update: {format_ms(last)} (estimators {format_ms(evaluation)}); median of the "
-            f"last {len(recent)}: {format_ms(median)}"
+            f"update: {format_ms(last.total)} (estimators {format_ms(last.evaluation)}, CPU "
+            f"{format_ms(last.cpu)}); median of the last {len(recent)}: {format_ms(median)} "
+            f"(CPU {format_ms(cpu)})"
         )
