@@ -22,7 +22,6 @@ import enum
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 from scenes.errors import SceneConfigError, StanceError
@@ -283,8 +282,17 @@ class ForceLimits:
             raise SceneConfigError(
                 f"hands = {sorted(self.hands)}: expected grip limits for {', '.join(HANDS)}"
             )
-        object.__setattr__(self, "hands", MappingProxyType(dict(self.hands)))
-        object.__setattr__(self, "owners", MappingProxyType(dict(self.owners)))
+        for hand, grip in self.hands.items():
+            if not isinstance(grip, GripLimits):
+                raise SceneConfigError(
+                    f"hands[{hand!r}] = {grip!r}: expected a scenes.GripLimits")
+        for link, effector in self.owners.items():
+            if not isinstance(effector, Effector) or effector.part is Part.BODY:
+                raise SceneConfigError(
+                    f"owners[{link!r}] = {effector!r}: expected a limb's scenes.Effector")
+        # copies, so the caller's dicts cannot change them (plain dicts: ForceLimits pickles)
+        object.__setattr__(self, "hands", dict(self.hands))
+        object.__setattr__(self, "owners", dict(self.owners))
         # per limb, its effectors' plain names and caps (effector_limits is called per query)
         by_limb = {
             limb: tuple((e.name, self.effector_cap(e)) for e in self.limb_effectors(limb))

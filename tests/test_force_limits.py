@@ -239,3 +239,12 @@ def test_a_hand_without_fingers_needs_hand_max_force(caged_scene):
         100.0 * 0.75 / 1.5)
     assert limits.finger_torque == 1.5  # the right hand's; the left has none
     assert limits.link_effector("left_finger1_distal", "left_hand").part is Part.PALM
+
+
+def test_force_limits_pickle(caged_scene):
+    """Process pools send limits to their workers."""
+    import pickle
+
+    limits = caged_scene.force_limits.with_finger_torque(0.5)
+    assert pickle.loads(pickle.dumps(limits)) == limits
+    assert pickle.loads(pickle.dumps(Effector.parse("body:torso"))) == Effector.body("torso")
