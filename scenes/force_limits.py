@@ -254,8 +254,8 @@ class GripLimits:
 class ForceLimits:
     """A robot's contact force limits in one scene [N].
 
-    Build it with :meth:`build`; ``scene.force_limits`` is the scene's. Values are immutable:
-    :meth:`scaled` and :meth:`with_finger_torque` return new limits.
+    Build it with :meth:`build`; ``scene.force_limits`` is the scene's. It is frozen (treat
+    its mappings as read-only): :meth:`scaled` and :meth:`with_finger_torque` return new limits.
 
     Attributes:
         weight: The robot's weight m g [N].
