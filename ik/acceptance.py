@@ -258,7 +258,8 @@ def judge(m: Measurements, options: IKOptions, *, balance_required: bool = False
     if m.verdict is None:
         return NoContact(m.contact_problem)
     if not m.verdict.stable:
-        near = [p for p in m.close_pairs if p.distance < 2.0 * options.collision_margin]
+        near_distance = options.near_collision_factor * options.collision_margin
+        near = [p for p in m.close_pairs if p.distance < near_distance]
         return Unstable(m.verdict.strength_ratio, m.region_outside, near[0] if near else None)
     if balance_required and not m.balance_inside:
         return Unbalanced(m.balance_outside)

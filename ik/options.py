@@ -272,6 +272,8 @@ class IKOptions:
             contact pairs [m].
         clearance_probe: Pairs farther apart than this are not measured (the reported
             clearance is capped at it) [m].
+        near_collision_factor: An unstable pose's reason names a pair closer than this many
+            ``collision_margin`` (the collision constraint may be what kept the CoM out) [-].
         position_tolerance: Largest accepted contact position error [m].
         orientation_tolerance: Largest accepted contact orientation error [rad].
         bound_slack: Slack of the Table III and joint-limit checks (rounding) [m, rad, deg].
@@ -305,6 +307,7 @@ class IKOptions:
     collision_weight: float = 100.0
     acceptance_clearance: float = 0.01
     clearance_probe: float = 0.2
+    near_collision_factor: float = 2.0
     position_tolerance: float = 1e-3
     orientation_tolerance: float = 0.01
     bound_slack: float = 1e-6
@@ -329,8 +332,9 @@ class IKOptions:
                 raise IKInputError(f"IKOptions.{name} must be a {kind.__name__}, got {value!r}")
         _positive("IKOptions", self, (
             "hand_spacing", "ground_foot_distance", "dt", "collision_weight",
-            "clearance_probe", "position_tolerance", "orientation_tolerance", "finger_gap",
-            "finger_scan_step", "region_tolerance", "seed_along_tolerance"))
+            "clearance_probe", "near_collision_factor", "position_tolerance",
+            "orientation_tolerance", "finger_gap", "finger_scan_step", "region_tolerance",
+            "seed_along_tolerance"))
         for name in ("palm_line", "foot_rung_offset", "grasp_angle_prefer"):
             value = getattr(self, name)
             _check(_finite(value), f"IKOptions.{name}", value, "a finite number")

@@ -30,6 +30,9 @@ from ik.targets import LadderFrame
 from scenes import Scene, Stance
 from scenes.robot_file import SeedPosture
 
+#: Largest departure of a warm start's quaternion norm from 1 [-] (rounding, not a rotation).
+_UNIT_NORM_TOLERANCE = 1e-6
+
 
 def _yaw_rotation(forward: np.ndarray) -> np.ndarray:
     """Rotation whose x is ``forward`` made horizontal and z is up, shape (3, 3)."""
@@ -116,7 +119,7 @@ def warm_start(scene: Scene, seed_q, fingers: Mapping[str, float]) -> np.ndarray
     ``fingers`` given (joint -> angle [rad], the hands that close on a new hold) changed."""
     q = scene.robot.check_configuration(seed_q).copy()
     norm = float(np.linalg.norm(q[3:7]))
-    if not abs(norm - 1.0) <= 1e-6:
+    if not abs(norm - 1.0) <= _UNIT_NORM_TOLERANCE:
         raise IKInputError(
             f"seed_q[3:7] = {q[3:7].tolist()}: expected a unit quaternion (x, y, z, w), norm "
             f"{norm:.6g}"
