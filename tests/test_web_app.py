@@ -315,3 +315,24 @@ def test_view_defaults_to_loopback():
 
     args = build_parser().parse_args(["view"])
     assert args.host == "127.0.0.1" and args.port == 8080 and args.plan is None
+
+
+def test_replay_ratios_are_listed_next_to_the_plan(caged_scene, solver, server, plan_file,
+                                                   tmp_path):
+    from web.server import ViewerApp
+
+    replay_file = tmp_path / "replay.json"
+    replay_file.write_text(json.dumps({"segments": [
+        {"segment": 0, "predicted_strength_ratio": 0.206, "measured_strength_ratio": 0.31},
+        {"segment": 1, "predicted_strength_ratio": 0.344, "measured_strength_ratio": None,
+         "status": "fell: left_foot lost rung_3"}]}))
+    timeline = Timeline(load_plan(plan_file))
+    replay = load_replay(replay_file, len(timeline.plan.segments))
+    app = ViewerApp(server, caged_scene, timeline=timeline, replay=replay, solver=solver,
+                    plan_name="fixture.json")
+    try:
+        table = app.plan_panel.replay_table.content
+        assert "| 1 | shift | - | 0.206 | 0.310 | - |" in table
+        assert "| 2 | swing | left_foot | 0.344 | - | fell: left_foot lost rung_3 |" in table
+    finally:
+        app.close()

@@ -116,7 +116,7 @@ class ContactView:
                       else force_segments(positions, evaluation.forces, self.force_scale))
             self._replace("forces", lambda: None if arrows is None or len(arrows) == 0
                           else scene.add_arrows("/support/forces", arrows, FORCE_COLOR,
-                                                shaft_radius=0.006, head_radius=0.016,
+                                                shaft_radius=0.008, head_radius=0.02,
                                                 head_length=0.03))
             polygon = evaluation.region_polygon
             if polygon is None or len(polygon) < 2:

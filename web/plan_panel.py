@@ -91,10 +91,11 @@ class PlanPanel:
             self.moves = server.gui.add_markdown(moves_markdown(timeline.moves, None))
             if replay_error:
                 server.gui.add_markdown(f"**The replay could not be read:** {replay_error}")
+            self.replay_table = None
             if replay:
                 server.gui.add_markdown("Replay: predicted (plan) vs measured (physics) "
                                         "strength ratio")
-                server.gui.add_markdown(replay_markdown(timeline, replay))
+                self.replay_table = server.gui.add_markdown(replay_markdown(timeline, replay))
 
         @self.slider.on_update
         def _(event) -> None:

@@ -19,10 +19,13 @@ class PosePanel:
         on_joint: Called with (joint name, value [rad or m]) when the slider moves.
         on_reset_com: Called when the CoM handle should return to the pose's CoM.
         on_visible: Called with the robot's visibility.
+        on_opacity: Called with the robot's opacity (0-1).
+        opacity: The robot's opacity at start.
     """
 
     def __init__(self, server, scene: Scene, *, on_joint: Callable[[str, float], None],
-                 on_reset_com: Callable[[], None], on_visible: Callable[[bool], None]) -> None:
+                 on_reset_com: Callable[[], None], on_visible: Callable[[bool], None],
+                 on_opacity: Callable[[float], None], opacity: float = 1.0) -> None:
         robot = scene.robot
         self._scene = scene
         self._updating = False
@@ -39,6 +42,8 @@ class PosePanel:
                                                initial_value=float(np.clip(0.0, low, high)))
             self.reset = server.gui.add_button("CoM back to the pose's CoM")
             self.visible = server.gui.add_checkbox("show robot", initial_value=True)
+            self.opacity = server.gui.add_slider("robot opacity", min=0.1, max=1.0, step=0.05,
+                                                 initial_value=opacity)
 
         @self.joint.on_update
         def _(event) -> None:
@@ -57,6 +62,10 @@ class PosePanel:
         @self.visible.on_update
         def _(event) -> None:
             on_visible(bool(self.visible.value))
+
+        @self.opacity.on_update
+        def _(event) -> None:
+            on_opacity(float(self.opacity.value))
 
         self._q: np.ndarray | None = None
 

@@ -69,6 +69,15 @@ class SceneView:
         """Move the robot to ``q`` (shape (nq,))."""
         set_configuration(self.drawn, self.scene, q)
 
+    def set_robot_opacity(self, opacity: float) -> None:
+        """Draw the robot's shapes with ``opacity`` (0-1): below 1 the CoM, the contacts and
+        the force arrows inside or under its links show through."""
+        value = None if opacity >= 1.0 else float(opacity)
+        with self.server.atomic():
+            for name, handle in self.drawn.shapes.items():
+                if "/robot/" in name:
+                    handle.opacity = value
+
     def set_robot_visible(self, visible: bool) -> None:
         """Show or hide every robot link (the world stays)."""
         with self.server.atomic():

@@ -33,6 +33,8 @@ logger = logging.getLogger(__name__)
 
 #: Updates kept for the latency median shown in the panel.
 LATENCY_WINDOW = 50
+#: The robot's opacity at start: the CoM and the force arrows under the soles show through.
+ROBOT_OPACITY = 0.7
 #: Playback frame period [s].
 PLAY_PERIOD = 0.05
 #: Clearance probe: pairs farther apart than this are not reported [m] (0.9 ms a check at
@@ -168,6 +170,7 @@ class ViewerApp:
         candidates: Candidates solved per stance by default.
         solve_on_start: Solve the default stance at start (when there is no plan).
         minkowski_budget: Largest explicit Minkowski sum built [points].
+        plan_name: The plan's file name, shown in the plan panel's title.
     """
 
     def __init__(
@@ -183,6 +186,7 @@ class ViewerApp:
         candidates: int = 4,
         solve_on_start: bool = True,
         minkowski_budget: int = MINKOWSKI_BUDGET,
+        plan_name: str = "",
     ) -> None:
         self.server = server
         self.scene = scene
@@ -228,12 +232,15 @@ class ViewerApp:
             self.plan_panel = PlanPanel(
                 server, timeline, error=plan_error, replay=replay, replay_error=replay_error,
                 on_step=self._request_waypoint, on_play=self.play,
+                title=f"Plan {plan_name}" if plan_name else "Plan",
             )
         self.candidate_panel = CandidatePanel(
             server, scene, on_solve=self._solve_from_gui, on_select=self._request_candidate)
         self.pose_panel = PosePanel(
             server, scene, on_joint=self._request_joint, on_reset_com=self.reset_com,
-            on_visible=self.robot_view.set_visible)
+            on_visible=self.robot_view.set_visible,
+            on_opacity=self.scene_view.set_robot_opacity, opacity=ROBOT_OPACITY)
+        self.scene_view.set_robot_opacity(ROBOT_OPACITY)
         self._minkowski = _MinkowskiWorker(self._minkowski_done)
         if timeline is not None:
             self.select_waypoint(0)

@@ -7,6 +7,7 @@ import signal
 import socket
 import sys
 import threading
+from pathlib import Path
 
 from rung.cli.arguments import bounded_int
 from rung.cli.scene_args import DEFAULT_SCENE, add_scene_arguments
@@ -146,7 +147,8 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
         app = ViewerApp(server, scene, timeline=timeline, plan_error=plan_error,
-                        replay=replay, replay_error=replay_error, candidates=args.candidates)
+                        replay=replay, replay_error=replay_error, candidates=args.candidates,
+                        plan_name=Path(args.plan).name if args.plan else "")
         shown = "localhost" if args.host in ("127.0.0.1", "::1") else args.host
         print(f"rung view: serving scene {scene.name} at http://{shown}:{port} "
               f"(bound to {args.host}; Ctrl-C stops)", flush=True)
