@@ -254,9 +254,11 @@ class ValidityChecker:
         # stability: the support's contacts are fixed with the holds
         self.contacts = tuple(scene.contacts(self.reference, stance))
         self.effector_limits = scene.effector_limits(stance)
-        self.contact_set = ContactSet.build(self.contacts, self.effector_limits)
+        self.contact_set = ContactSet.build(self.contacts, self.effector_limits,
+                                            allow_unused_limits=True)
         self.problem = ForceLimitedProblem(self.contact_set)
-        self.region = com_region(self.contacts, self.mass, effector_limits=self.effector_limits)
+        self.region = com_region(self.contacts, self.mass, effector_limits=self.effector_limits,
+                                 allow_unused_limits=True)
         if self.region.polygon is not None and len(self.region.polygon.vertices) >= 3:
             polygon = self.region.polygon
             # world xy half-planes of the region: n . (P (c - o)) <= offset

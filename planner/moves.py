@@ -1,0 +1,501 @@
+"""One move: a limb from its hold to another, the other three holding.
+
+A move is planned in five steps, each a segment of checked waypoints:
+
+1. goal: the IK of the next stance, warm-started from the current configuration (the holds
+   that stay keep their exact pad poses), with the CoM aimed inside the feasible CoM region of
+   the three-point support that stays, so the swing ends stable;
+2. shift: when the current CoM is outside that region, a constrained motion with all four
+   holds fixed to the IK of the current stance balanced over that region (skipped when the
+   CoM is already inside);
+3. lift: the hand's fingers open, then the pad moves about 5 cm straight off its hold along
+   the hold's contact normal (only that hold whitelisted for that limb);
+4. swing: OMPL constrained planning with the three holds fixed and a strict checker (no hold
+   whitelisted for the swinging limb), from the end of the lift to the start of the place;
+5. place: the lift of the goal configuration reversed: the pad comes down onto its new hold
+   along its normal, then a hand's fingers close (only the new hold whitelisted).
+
+Every waypoint is checked at margin 0 by a :class:`ValidityChecker` of its segment's support.
+A failure names the move, the step and why (:class:`MoveFailure`); the planner retries the
+swing and then the next IK candidate before giving up.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from planner.constraint import HoldKinematics
+from planner.errors import PlannerInputError
+from planner.layout import StateLayout
+from planner.motion import MAX_BASE_STEP, MAX_JOINT_STEP, MotionOptions, MotionPlanner
+from planner.validity import Reason, StabilityReason, ValidityChecker
+from scenes import Scene, Stance
+
+logger = logging.getLogger(__name__)
+
+#: An IK answer whose pads are this close to their targets is finished by the snap [m] ...
+SNAP_POSITION = 0.02
+#: ... and within this angle [rad].
+SNAP_ORIENTATION = 0.05
+#: Steps of a move, in order.
+STEPS = ("goal", "shift", "lift", "swing", "place")
+
+
+@dataclass(frozen=True)
+class MoveOptions:
+    """Tuning of a move.
+
+    Attributes:
+        lift_height: How far a pad moves straight off (and onto) its hold [m].
+        ik_candidates: IK candidates tried for the goal, in the IK's order.
+        swing_attempts: Swing plans tried per IK candidate (OMPL draws new samples each time).
+        balance_inside: A shift is made when the CoM is less than this far inside the
+            three-point region [m].
+        shift_inside: A shift brings the CoM this far inside the region [m].
+        motion: Options of the constrained motions.
+    """
+
+    lift_height: float = 0.05
+    ik_candidates: int = 3
+    swing_attempts: int = 2
+    balance_inside: float = 0.0
+    shift_inside: float = 0.02
+    motion: MotionOptions = field(default_factory=MotionOptions)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.lift_height, (int, float)) and 0.0 < self.lift_height <= 0.2):
+            raise PlannerInputError("lift_height", self.lift_height, "a height in (0, 0.2] [m]")
+        for name in ("ik_candidates", "swing_attempts"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise PlannerInputError(name, value, "an integer >= 1")
+        if not isinstance(self.motion, MotionOptions):
+            raise PlannerInputError("motion", self.motion, "a MotionOptions")
+
+
+@dataclass(frozen=True)
+class MoveFailure:
+    """Why a move could not be made.
+
+    Attributes:
+        limb: The limb that was to move.
+        source: The stance it was to leave (stance text).
+        target: The stance it was to reach (stance text).
+        step: The step that failed (one of :data:`STEPS`).
+        kind: ``ik`` (no goal configuration), ``unstable`` (no stable three-point support),
+            ``timeout`` (no swing within the time limit), ``collision``, ``off_holds``,
+            ``joint_limits`` or ``invalid`` (a waypoint failed its check), ``projection``.
+        reason: A sentence for a person.
+        com_distance: For ``unstable``: the CoM's distance outside the three-point region [m].
+        detail: The typed validity reason, when one decided it.
+    """
+
+    limb: str
+    source: str
+    target: str
+    step: str
+    kind: str
+    reason: str
+    com_distance: float | None = None
+    detail: Reason | None = None
+
+    def describe(self) -> str:
+        return (f"move {self.limb} {self.source} -> {self.target}: {self.step} failed "
+                f"({self.kind}): {self.reason}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlannedSegment:
+    """A segment of a move before timing.
+
+    Attributes:
+        kind: ``shift``, ``lift``, ``swing`` or ``place``.
+        moving_limb: The moving limb (None for a shift).
+        support: The holds kept exact.
+        whitelist: Holds the moving limb may touch (None: none).
+        path: The checked configurations, shape (nq,) each.
+        checker: The margin-0 checker that passed every waypoint.
+    """
+
+    kind: str
+    moving_limb: str | None
+    support: Stance
+    whitelist: Stance | None
+    path: tuple[np.ndarray, ...]
+    checker: ValidityChecker
+
+
+@dataclass(frozen=True, eq=False)
+class MoveResult:
+    """A planned (or failed) move.
+
+    Attributes:
+        limb: The moving limb.
+        source: Stance left.
+        target: Stance reached.
+        segments: Checked segments, in order (empty on failure).
+        end_q: Configuration at the end (None on failure), shape (nq,).
+        failure: Why it failed (None on success).
+        planning_time: Wall time [s].
+        attempts: Swing plans tried.
+    """
+
+    limb: str
+    source: Stance
+    target: Stance
+    segments: tuple[PlannedSegment, ...]
+    end_q: np.ndarray | None
+    failure: MoveFailure | None
+    planning_time: float
+    attempts: int = 0
+
+    @property
+    def success(self) -> bool:
+        return self.failure is None
+
+
+class _Failed(Exception):
+    """Internal: a step failed; carries the MoveFailure."""
+
+    def __init__(self, failure: MoveFailure) -> None:
+        super().__init__(failure.describe())
+        self.failure = failure
+
+
+def _kind_of(reason: Reason | None) -> str:
+    from planner.validity import CollisionReason, HoldReason, JointLimitReason
+
+    if isinstance(reason, CollisionReason):
+        return "collision"
+    if isinstance(reason, StabilityReason):
+        return "unstable"
+    if isinstance(reason, HoldReason):
+        return "off_holds"
+    if isinstance(reason, JointLimitReason):
+        return "joint_limits"
+    return "invalid"
+
+
+class MovePlanner:
+    """Plans single-limb moves in one scene.
+
+    Args:
+        scene: The scene.
+        options: Tuning.
+        solver: The stance IK (an ``ik.StanceSolver``); built for the scene if None.
+    """
+
+    def __init__(self, scene: Scene, options: MoveOptions | None = None, solver=None) -> None:
+        from ik import StanceSolver
+
+        self.scene = scene
+        self.options = options or MoveOptions()
+        if not isinstance(self.options, MoveOptions):
+            raise PlannerInputError("options", self.options, "a MoveOptions")
+        self.solver = solver or StanceSolver(scene)
+        self.motion = MotionPlanner(scene, self.options.motion)
+        robot = scene.robot
+        self._finger_index = {
+            limb: np.array([robot.joint_q_index(j) for f in spec.fingers for j in f], dtype=int)
+            for limb, spec in robot.limbs.items()
+        }
+
+    # -- the move ----------------------------------------------------------------------------
+
+    def plan(self, q: np.ndarray, stance: Stance, limb: str, hold) -> MoveResult:
+        """Move ``limb`` from its hold in ``stance`` to ``hold`` starting at ``q``.
+
+        Args:
+            q: Current configuration, valid for ``stance``, shape (nq,).
+            stance: Current stance (every limb of the move's support holds in it).
+            limb: The limb to move.
+            hold: Its new hold (``scenes.OnRung`` or ``scenes.OnGround``).
+        """
+        began = time.perf_counter()
+        scene = self.scene
+        q = scene.robot.check_configuration(q).copy()
+        if stance.hold_of(limb) is None:
+            raise PlannerInputError("limb", limb, f"a limb that holds something in {stance}")
+        target = stance.with_hold(limb, hold)
+        scene.check_stance(target)
+        support = stance.with_hold(limb, None)
+        attempts = 0
+        last: MoveFailure | None = None
+        try:
+            three = ValidityChecker(scene, support, reference=q)
+        except Exception as error:  # contacts could not be extracted at q
+            failure = MoveFailure(limb, str(stance), str(target), "goal", "invalid",
+                                  f"the support of the move cannot be built at the current "
+                                  f"configuration: {error}")
+            return MoveResult(limb, stance, target, (), None, failure,
+                              time.perf_counter() - began)
+        if three.region.empty:
+            failure = MoveFailure(limb, str(stance), str(target), "shift", "unstable",
+                                  f"the three-point support {support} can hold no CoM within "
+                                  "its force limits", com_distance=math.inf)
+            return MoveResult(limb, stance, target, (), None, failure,
+                              time.perf_counter() - began)
+        from ik import default_candidates
+
+        specs = default_candidates(self.options.ik_candidates, self.solver.options)
+        for spec in specs:
+            try:
+                goal = self._goal(q, target, spec, three, limb, stance)
+                shifted = self._shift(q, stance, spec, three, limb, target)
+                start_of_swing = shifted.path[-1] if shifted is not None else q
+                lift = self._guarded(start_of_swing, support, limb, stance, "lift", target)
+                place = self._guarded(goal, support, limb, target, "place", stance)
+                swing = None
+                for _ in range(self.options.swing_attempts):
+                    attempts += 1
+                    swing = self._swing(lift.path[-1], place.path[0], support, limb, stance,
+                                        target)
+                    if swing is not None:
+                        break
+                if swing is None:
+                    raise _Failed(self._last_swing_failure)
+            except _Failed as failed:
+                last = failed.failure
+                logger.info("%s (candidate %d)", last.describe(), spec.index)
+                continue
+            segments = tuple(s for s in (shifted, lift, swing, place) if s is not None)
+            return MoveResult(limb, stance, target, segments, place.path[-1].copy(), None,
+                              time.perf_counter() - began, attempts)
+        return MoveResult(limb, stance, target, (), None, last, time.perf_counter() - began,
+                          attempts)
+
+    # -- steps -------------------------------------------------------------------------------
+
+    def _fail(self, limb, source, target, step, kind, reason, **extra) -> _Failed:
+        return _Failed(MoveFailure(limb, str(source), str(target), step, kind, reason, **extra))
+
+    def _goal(self, q, target, spec, three, limb, stance) -> np.ndarray:
+        support = stance.with_hold(limb, None)
+        arrived = ValidityChecker(self.scene, support, reference=q,
+                                  whitelist=Stance(**{limb: target.hold_of(limb)}))
+        # warm start from the current configuration first, the IK's own seed second (the
+        # holds' targets are the same, and the goal is snapped onto the current holds);
+        # without the balance region last: the goal must still be stable on the three holds
+        # that stay
+        reason = ""
+        for seed, balance in ((q, three.region), (None, three.region), (q, None), (None, None)):
+            solution = self.solver.solve(target, seed_q=seed, spec=spec, balance=balance)
+            if not (solution.success or self._near_miss(solution)):
+                reason = reason or f"IK of {target} failed: {solution.reason}"
+                continue
+            pad = self.solver.targets(target, spec).pads[limb]
+            try:
+                goal = self._snap(solution.q, q, support, limb, stance, target, pad)
+            except _Failed:
+                reason = reason or (f"IK of {target} failed: {solution.reason}"
+                                    if not solution.success else "the goal cannot be "
+                                    "brought onto the current holds")
+                continue
+            found = arrived.explain(goal)
+            if found is None:
+                return goal
+            reason = reason or (f"the IK of {target} is invalid on the three holds that stay: "
+                                f"{found.describe()}")
+        raise self._fail(limb, stance, target, "goal", "ik", reason)
+
+    def _near_miss(self, solution) -> bool:
+        """An IK answer whose only fault is a pad a little off its target: the snap onto the
+        exact holds finishes it, and the checks decide."""
+        if solution.failure != "unreachable" or solution.q is None:
+            return False
+        return all(error.position <= SNAP_POSITION and error.orientation <= SNAP_ORIENTATION
+                   for error in solution.limb_errors)
+
+    def _snap(self, goal, q, support, limb, source, target, pad) -> np.ndarray:
+        """``goal`` with the support's pads exactly where they are at ``q`` (the IK meets
+        its targets to its own tolerance) and the moving pad on its target ``pad``
+        (T_world_pad, shape (4, 4))."""
+        scene = self.scene
+        layout = StateLayout(scene, goal)
+        limbs = [name for name, _ in support.items()]
+        kinematics = HoldKinematics(scene, layout, limbs + [limb], goal)
+        exact = HoldKinematics(scene, layout, limbs, q)
+        kinematics.targets[: len(limbs)] = exact.targets
+        kinematics.targets[-1] = pin.SE3(np.asarray(pad[:3, :3]), np.asarray(pad[:3, 3]))
+        x = layout.from_configuration(goal)
+        if not kinematics.project(x):
+            raise self._fail(limb, source, target, "goal", "projection",
+                             "the goal configuration cannot be brought onto the current holds")
+        return layout.to_configuration(x)
+
+    def _shift(self, q, stance, spec, three, limb, target) -> PlannedSegment | None:
+        com = self.scene.center_of_mass(q)
+        if three.com_distance(com) <= -self.options.balance_inside:
+            return None
+        balanced = None
+        four = ValidityChecker(self.scene, stance, reference=q)
+        solution = self.solver.solve(stance, seed_q=q, spec=spec, balance=three.region)
+        seeds = ([solution.q] if solution.q is not None and four.is_valid(solution.q)
+                 else []) + [q]
+        for seed in seeds:
+            candidate = self._balance(seed, stance, three, q)
+            if candidate is not None and four.is_valid(candidate):
+                balanced = candidate
+                break
+        if balanced is None:
+            raise self._fail(limb, stance, target, "shift", "unstable",
+                             f"no stable three-point support for {limb}: the CoM is "
+                             f"{1000 * three.com_distance(com):.1f} mm outside the region of "
+                             f"{stance.with_hold(limb, None)} and no collision-free posture on "
+                             "the four holds brings it inside",
+                             com_distance=three.com_distance(com))
+        result = self.motion.plan(q, balanced, stance)
+        if not result.success:
+            raise self._fail(limb, stance, target, "shift", result.failure or "invalid",
+                             f"shift motion: {result.reason}", detail=result.detail)
+        end = result.path[-1]
+        if not three.is_valid(end):
+            reason = three.explain(end)
+            raise self._fail(limb, stance, target, "shift", "unstable",
+                             f"after the shift the three-point support still fails: "
+                             f"{reason.describe() if reason else 'unknown'}",
+                             com_distance=three.com_distance(self.scene.center_of_mass(end)))
+        checker = ValidityChecker(self.scene, stance, reference=q)
+        return PlannedSegment("shift", None, stance, None, result.path, checker)
+
+    def _balance(self, q, stance, three, holds_q) -> np.ndarray | None:
+        """``q`` moved, all four holds fixed, until its CoM is :attr:`MoveOptions.shift_inside`
+        inside ``three``'s region (Gauss-Newton on the holds and the CoM's horizontal
+        position, least-norm steps); None when that cannot be reached."""
+        scene = self.scene
+        region = three.region
+        centre = region.frame.lift(region.polygon.vertices.mean(axis=0))[0]
+        layout = StateLayout(scene, q)
+        kinematics = HoldKinematics(scene, layout, [name for name, _ in stance.items()],
+                                    holds_q)
+        model, data = scene.model, scene.model.createData()
+        x = layout.from_configuration(q)
+        inside = self.options.shift_inside
+        for _ in range(60):
+            configuration = layout.to_configuration(x)
+            com = pin.centerOfMass(model, data, configuration)
+            distance = three.com_distance(com)
+            if distance <= -inside:
+                if kinematics.project(x):
+                    configuration = layout.to_configuration(x)
+                    if three.com_distance(scene.center_of_mass(configuration)) <= 0.0:
+                        return configuration
+                return None
+            direction = centre[:2] - com[:2]
+            step_length = min(0.01, float(np.linalg.norm(direction)))
+            if step_length < 1e-6:
+                return None
+            wanted = com[:2] + direction / np.linalg.norm(direction) * step_length
+            residual, jacobian = kinematics.evaluate(x)
+            J_com = pin.jacobianCenterOfMass(model, data, configuration)[:2]
+            R_base = layout.R_reference @ pin.exp3(x[3:6])
+            com_rows = np.hstack([J_com[:, :3] @ R_base.T, J_com[:, 3:6] @ pin.Jexp3(x[3:6]),
+                                  J_com[:, layout.v_index]])
+            A = np.vstack([jacobian, com_rows])
+            b = -np.concatenate([residual, com[:2] - wanted])
+            gram = A @ A.T + 1e-9 * np.eye(len(A))
+            x = x + A.T @ np.linalg.solve(gram, b)
+            joints = x[layout.offset:]
+            np.clip(joints, layout.joint_lower, layout.joint_upper, out=joints)
+        return None
+
+    def _guarded(self, q, support, limb, holding, kind, other) -> PlannedSegment:
+        """The lift (``kind="lift"``, from ``q`` on ``holding``'s hold of ``limb``) or the
+        place (``kind="place"``, ``q`` on the new hold, the path reversed)."""
+        scene = self.scene
+        hold = holding.hold_of(limb)
+        whitelist = Stance(**{limb: hold})
+        checker = ValidityChecker(scene, support, reference=q, whitelist=whitelist)
+        source, target = (holding, other) if kind == "lift" else (other, holding)
+        reason = checker.explain(q)
+        if reason is not None:
+            raise self._fail(limb, source, target, kind, _kind_of(reason),
+                             f"the {kind}'s end on the hold is invalid: {reason.describe()}",
+                             detail=reason)
+        path = [q.copy()]
+        # a hand opens its fingers first (the place closes them last)
+        fingers = self._finger_index[limb]
+        if len(fingers) and np.any(q[fingers] != 0.0):
+            closed = q[fingers].copy()
+            steps = max(1, math.ceil(float(np.max(np.abs(closed))) / MAX_JOINT_STEP))
+            for k in range(1, steps + 1):
+                step = path[-1].copy()
+                step[fingers] = closed * (1.0 - k / steps)
+                path.append(step)
+        # then the pad straight off its hold, along the hold's contact normal
+        normal = self._hold_normal(path[-1], limb, hold)
+        path += self._line(path[-1], support, limb, normal * self.options.lift_height, kind,
+                           source, target)
+        for index, waypoint in enumerate(path):
+            reason = checker.explain(waypoint)
+            if reason is not None:
+                raise self._fail(limb, source, target, kind, _kind_of(reason),
+                                 f"waypoint {index} of the {kind}: {reason.describe()}",
+                                 detail=reason)
+        if kind == "place":
+            path.reverse()
+        return PlannedSegment(kind, limb, support, whitelist, tuple(path), checker)
+
+    def _hold_normal(self, q, limb, hold) -> np.ndarray:
+        """Mean contact normal of ``limb`` on ``hold`` at ``q`` (away from the hold)."""
+        contacts = self.scene.contacts(q, Stance(**{limb: hold}))
+        normal = np.mean([c.normal for c in contacts if c.effector == limb] or
+                         [c.normal for c in contacts], axis=0)
+        return normal / np.linalg.norm(normal)
+
+    def _line(self, q, support, limb, displacement, kind, source, target) -> list[np.ndarray]:
+        """Configurations moving ``limb``'s pad along ``displacement`` [m] (orientation kept)
+        with the ``support`` holds fixed, at most one densification step apart."""
+        scene = self.scene
+        layout = StateLayout(scene, q)
+        limbs = [name for name, _ in support.items()] + [limb]
+        kinematics = HoldKinematics(scene, layout, limbs, q)
+        start = kinematics.targets[-1].copy()
+        length = float(np.linalg.norm(displacement))
+        steps = max(2, math.ceil(length / (0.5 * MAX_BASE_STEP)))
+        for _ in range(4):
+            x = layout.from_configuration(q)
+            path = []
+            ok = True
+            for k in range(1, steps + 1):
+                kinematics.targets[-1] = pin.SE3(start.rotation,
+                                                 start.translation + displacement * k / steps)
+                previous = x.copy()
+                if not kinematics.project(x):
+                    ok = False
+                    break
+                if not _within_step(previous, x, layout):
+                    ok = False
+                    break
+                path.append(layout.to_configuration(x))
+            if ok:
+                return path
+            steps *= 2
+        raise self._fail(limb, source, target, kind, "projection",
+                         f"the pad cannot move {1000 * length:.0f} mm straight off the hold "
+                         "with the other holds fixed (joint limits or reach)")
+
+    def _swing(self, start, goal, support, limb, source, target) -> PlannedSegment | None:
+        result = self.motion.plan(start, goal, support)
+        if not result.success:
+            kind = {"timeout": "timeout", "projection": "projection"}.get(
+                result.failure, _kind_of(result.detail))
+            self._last_swing_failure = MoveFailure(
+                limb, str(source), str(target), "swing", kind, result.reason,
+                detail=result.detail)
+            return None
+        checker = ValidityChecker(self.scene, support, reference=start)
+        return PlannedSegment("swing", limb, support, None, result.path, checker)
+
+
+def _within_step(a: np.ndarray, b: np.ndarray, layout: StateLayout) -> bool:
+    offset = layout.offset
+    return (float(np.linalg.norm(b[:3] - a[:3])) <= MAX_BASE_STEP
+            and float(np.max(np.abs(b[3:offset] - a[3:offset]))) <= MAX_JOINT_STEP
+            and float(np.max(np.abs(b[offset:] - a[offset:]))) <= MAX_JOINT_STEP)

@@ -1,0 +1,322 @@
+"""The climb: a contact sequence over stances, found by weighted A* with lazy edge evaluation.
+
+Nodes are stances; an edge moves one limb to another hold (:mod:`planner.moves`). The gait
+(:func:`gait_moves`) proposes the usual single-limb moves: hands first, then feet, one rung
+per move, or two when the limb trails the other one by a rung; a move is proposed only when
+the hands stay a plausible reach above the feet. The heuristic counts the rungs the feet
+still have to climb (or descend), two per move at most, so it never overestimates.
+
+Edges are evaluated lazily: a successor enters the open list at its optimistic cost, and the
+move that reaches it is planned only when it is popped (from its parent's actual
+configuration). Results are cached by (stance, move). The first stance popped that meets the
+goal ends the search; when the budget runs out, the plan that got closest is returned with
+the failure that stopped it.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.errors import PlannerError, PlannerInputError
+from planner.moves import MoveFailure, MoveOptions, MovePlanner, MoveResult
+from planner.validity import ValidityChecker
+from scenes import OnGround, OnRung, Scene, Stance
+
+logger = logging.getLogger(__name__)
+
+HANDS = ("left_hand", "right_hand")
+FEET = ("left_foot", "right_foot")
+
+
+@dataclass(frozen=True)
+class ClimbOptions:
+    """Tuning of the contact-sequence search.
+
+    Attributes:
+        weight: Heuristic weight of the A* [-] (1 is plain A*; larger is greedier).
+        reach_min: Least height of a hand's rung above a foot's hold [m].
+        reach_max: Greatest height of a hand's rung above a foot's hold [m].
+        max_evaluations: Moves planned before the search gives up.
+        start_hand_heights: Preferred heights of the start's hand rung [m], nearest first.
+        move: Options of each move.
+    """
+
+    weight: float = 2.0
+    reach_min: float = 0.75
+    reach_max: float = 1.35
+    max_evaluations: int = 40
+    start_hand_height: float = 1.2
+    move: MoveOptions = field(default_factory=MoveOptions)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.weight, (int, float)) and self.weight >= 1.0):
+            raise PlannerInputError("weight", self.weight, "a number >= 1")
+        if not (0.0 < self.reach_min < self.reach_max):
+            raise PlannerInputError("reach_min", (self.reach_min, self.reach_max),
+                                    "0 < reach_min < reach_max [m]")
+        if isinstance(self.max_evaluations, bool) or not isinstance(self.max_evaluations, int) \
+                or self.max_evaluations < 1:
+            raise PlannerInputError("max_evaluations", self.max_evaluations, "an integer >= 1")
+        if not isinstance(self.move, MoveOptions):
+            raise PlannerInputError("move", self.move, "a MoveOptions")
+
+
+@dataclass(frozen=True, eq=False)
+class ClimbResult:
+    """A planned climb, or as much of it as could be planned.
+
+    Attributes:
+        success: True when the goal was reached.
+        start: The start stance.
+        start_q: Its configuration, shape (nq,).
+        moves: The planned moves from the start, in order.
+        failure: Why the climb stopped (None on success).
+        evaluations: Moves planned by the search (including failed ones).
+        planning_time: Wall time [s].
+    """
+
+    success: bool
+    start: Stance
+    start_q: np.ndarray
+    moves: tuple[MoveResult, ...]
+    failure: MoveFailure | str | None
+    evaluations: int
+    planning_time: float
+
+    @property
+    def stances(self) -> list[Stance]:
+        return [self.start] + [move.target for move in self.moves]
+
+    def failure_text(self) -> str | None:
+        if self.failure is None:
+            return None
+        return self.failure if isinstance(self.failure, str) else self.failure.describe()
+
+
+def _height(scene: Scene, hold) -> float:
+    if isinstance(hold, OnGround):
+        return 0.0 if scene.ground is None else float(scene.ground.height)
+    return float(scene.rung(hold.index).centre[2])
+
+
+def _level(hold) -> int:
+    """Rung index of a hold (0 for the ground)."""
+    return 0 if isinstance(hold, OnGround) else hold.index
+
+
+def gait_moves(scene: Scene, stance: Stance, options: ClimbOptions,
+               direction: int) -> Iterator[tuple[str, object]]:
+    """The gait's moves from ``stance``: (limb, new hold), hands first.
+
+    Args:
+        scene: The scene (rung heights).
+        stance: The current four-point stance.
+        options: Reach bounds.
+        direction: +1 to climb, -1 to descend.
+    """
+    count = len(scene.rungs)
+    order = HANDS + FEET if direction > 0 else FEET + HANDS
+    for limb in order:
+        hold = stance.hold_of(limb)
+        if hold is None:
+            continue
+        partner = stance.hold_of(_partner(limb))
+        for step in (1, 2):
+            level = _level(hold) + direction * step
+            if limb in HANDS:
+                if not 1 <= level <= count:
+                    continue
+                new = OnRung(level)
+            elif level <= 0:
+                if scene.ground is None or level < 0 or isinstance(hold, OnGround):
+                    continue
+                new = OnGround()
+            elif level > count:
+                continue
+            else:
+                new = OnRung(level)
+            if partner is not None and abs(_level(new) - _level(partner)) > 1:
+                continue
+            candidate = stance.with_hold(limb, new)
+            if _reachable(scene, candidate, options):
+                yield limb, new
+
+
+def _partner(limb: str) -> str:
+    side, kind = limb.split("_")
+    return ("right_" if side == "left" else "left_") + kind
+
+
+def _reachable(scene: Scene, stance: Stance, options: ClimbOptions) -> bool:
+    hands = [_height(scene, stance.hold_of(h)) for h in HANDS if stance.hold_of(h) is not None]
+    feet = [_height(scene, stance.hold_of(f)) for f in FEET if stance.hold_of(f) is not None]
+    for hand in hands:
+        for foot in feet:
+            if not options.reach_min <= hand - foot <= options.reach_max:
+                return False
+    return True
+
+
+Goal = Callable[[Stance], bool]
+
+
+def feet_on_rung(rung: int) -> Goal:
+    """Goal: both feet on rung ``rung``."""
+    def reached(stance: Stance) -> bool:
+        return all(isinstance(stance.hold_of(f), OnRung) and stance.hold_of(f).index == rung
+                   for f in FEET)
+
+    return reached
+
+
+class ClimbPlanner:
+    """Plans climbs in one scene.
+
+    Args:
+        scene: The scene.
+        options: Search and move tuning.
+        progress: Called with (event, data) as the search goes: ``("start", stance)``,
+            ``("move", MoveResult)`` after every planned move (success or not).
+    """
+
+    def __init__(self, scene: Scene, options: ClimbOptions | None = None,
+                 progress: Callable[[str, object], None] | None = None) -> None:
+        self.scene = scene
+        self.options = options or ClimbOptions()
+        if not isinstance(self.options, ClimbOptions):
+            raise PlannerInputError("options", self.options, "a ClimbOptions")
+        self.moves = MovePlanner(scene, self.options.move)
+        self.progress = progress or (lambda event, data: None)
+        self._cache: dict[tuple[Stance, str, object], MoveResult] = {}
+
+    # -- start -------------------------------------------------------------------------------
+
+    def start(self, stance: Stance | None = None) -> tuple[Stance, np.ndarray]:
+        """The start stance and configuration: ``stance`` solved by the IK, or feet on the
+        ground with the hands on the rung nearest :attr:`ClimbOptions.start_hand_height`
+        that the IK reaches.
+
+        Raises:
+            PlannerError: no start configuration could be found (the message says why).
+        """
+        scene = self.scene
+        solver = self.moves.solver
+        if stance is not None:
+            scene.check_stance(stance)
+            if len(stance.items()) != 4:
+                raise PlannerInputError("from", str(stance), "a stance where all four limbs "
+                                        "hold (LIMB=HOLD for each of the four limbs)")
+            solution = solver.solve(stance)
+            if not solution.success:
+                raise PlannerError(f"the start stance {stance} has no IK solution: "
+                                   f"{solution.reason}")
+            return stance, solution.q
+        if scene.ground is None or not scene.rungs:
+            raise PlannerInputError("from", None, "a --from stance (this scene has no ground "
+                                    "or no ladder for the default start)")
+        rungs = sorted(range(1, len(scene.rungs) + 1),
+                       key=lambda i: abs(scene.rung(i).centre[2] - self.options.start_hand_height))
+        reasons = []
+        for index in rungs[:4]:
+            candidate = Stance(left_hand=OnRung(index), right_hand=OnRung(index),
+                               left_foot=OnGround(), right_foot=OnGround())
+            solution = solver.solve(candidate)
+            if solution.success:
+                return candidate, solution.q
+            reasons.append(f"hands on rung {index}: {solution.reason}")
+        raise PlannerError("no start with the feet on the ground: " + "; ".join(reasons))
+
+    # -- search ------------------------------------------------------------------------------
+
+    def plan(self, goal: Goal, *, start: Stance | None = None, direction: int = 1,
+             goal_rung: int | None = None) -> ClimbResult:
+        """Plan from the start to a stance meeting ``goal``.
+
+        Args:
+            goal: Predicate on stances.
+            start: Start stance (None: the default start).
+            direction: +1 to climb, -1 to descend.
+            goal_rung: The feet's target rung for the heuristic (None: no heuristic).
+        """
+        began = time.perf_counter()
+        start_stance, start_q = self.start(start)
+        self.progress("start", start_stance)
+        options = self.options
+        counter = itertools.count()
+
+        def h(stance: Stance) -> float:
+            if goal_rung is None:
+                return 0.0
+            remaining = sum(abs(goal_rung - _level(stance.hold_of(f))) for f in FEET)
+            return math.ceil(remaining / 2)
+
+        # node: (stance, q, moves so far)
+        open_list: list = []
+        best = (h(start_stance), 0, start_stance, start_q, ())
+        if goal(start_stance):
+            return ClimbResult(True, start_stance, start_q, (), None, 0,
+                               time.perf_counter() - began)
+        heapq.heappush(open_list, (options.weight * h(start_stance), next(counter), 0,
+                                   start_stance, None, None))
+        parents: dict[Stance, tuple[np.ndarray, tuple[MoveResult, ...]]] = {}
+        closed: set[Stance] = set()
+        evaluations = 0
+        last_failure: MoveFailure | None = None
+        best_failure: MoveFailure | None = None
+        while open_list:
+            _, _, g, stance, parent, move = heapq.heappop(open_list)
+            if stance in closed:
+                continue
+            if parent is None:
+                q, history = start_q, ()
+            else:
+                parent_q, parent_history = parents[parent]
+                limb, hold = move
+                key = (parent, limb, hold)
+                result = self._cache.get(key)
+                if result is None:
+                    if evaluations >= options.max_evaluations:
+                        last_failure = last_failure or MoveFailure(
+                            limb, str(parent), str(stance), "goal", "budget",
+                            f"the search planned {evaluations} moves without reaching the goal")
+                        break
+                    evaluations += 1
+                    result = self.moves.plan(parent_q, parent, limb, hold)
+                    self._cache[key] = result
+                    self.progress("move", result)
+                if not result.success:
+                    last_failure = result.failure
+                    if parent == best[2]:
+                        best_failure = result.failure
+                    continue
+                q, history = result.end_q, parent_history + (result,)
+            closed.add(stance)
+            parents[stance] = (q, history)
+            if goal(stance):
+                return ClimbResult(True, start_stance, start_q, history, None, evaluations,
+                                   time.perf_counter() - began)
+            if (h(stance), -len(history)) < (best[0], -len(best[4])):
+                best = (h(stance), 0, stance, q, history)
+                best_failure = None
+            for limb, hold in gait_moves(self.scene, stance, options, direction):
+                child = stance.with_hold(limb, hold)
+                if child in closed:
+                    continue
+                f = g + 1 + options.weight * h(child)
+                heapq.heappush(open_list, (f, next(counter), g + 1, child, stance, (limb, hold)))
+        failure = best_failure or last_failure or "no move of the gait leads on from here"
+        return ClimbResult(False, start_stance, start_q, best[4], failure, evaluations,
+                           time.perf_counter() - began)
+
+
+def start_checker(scene: Scene, stance: Stance, q: np.ndarray) -> ValidityChecker:
+    """The margin-0 checker of a four-point stance at ``q``."""
+    return ValidityChecker(scene, stance, reference=q)
