@@ -442,12 +442,11 @@ class ViewerApp:
             if playing:
                 if self._waypoint_index is None or self._waypoint_index >= len(self.timeline) - 1:
                     self.select_waypoint(0)
+                # A paused loop sees the flag at its next frame and ends by itself (no join:
+                # the caller may hold the lock the loop waits for).
                 self._play_thread = threading.Thread(target=self._play_loop,
                                                      name="rung-play", daemon=True)
                 self._play_thread.start()
-            thread = self._play_thread
-        if not playing and thread is not None and thread is not threading.current_thread():
-            thread.join(timeout=5.0)
 
     def _play_loop(self) -> None:
         with self._lock:

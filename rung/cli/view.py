@@ -149,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         app = ViewerApp(server, scene, timeline=timeline, plan_error=plan_error,
                         replay=replay, replay_error=replay_error, candidates=args.candidates,
                         plan_name=Path(args.plan).name if args.plan else "")
-        shown = "localhost" if args.host in ("127.0.0.1", "::1") else args.host
+        shown = f"[{args.host}]" if ":" in args.host else args.host
         print(f"rung view: serving scene {scene.name} at http://{shown}:{port} "
               f"(bound to {args.host}; Ctrl-C stops)", flush=True)
         stop = threading.Event()
