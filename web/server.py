@@ -217,6 +217,7 @@ class ViewerApp:
         self._timings: deque[UpdateTiming] = deque(maxlen=LATENCY_WINDOW)
         self._playing = False
         self._play_thread: threading.Thread | None = None
+        self._play_generation = 0
         self._pending: dict[str, object] = {}
         self._pending_lock = threading.Lock()
         self._draining = False
@@ -444,11 +445,13 @@ class ViewerApp:
                     self.select_waypoint(0)
                 # A paused loop sees the flag at its next frame and ends by itself (no join:
                 # the caller may hold the lock the loop waits for).
-                self._play_thread = threading.Thread(target=self._play_loop,
-                                                     name="rung-play", daemon=True)
+                self._play_generation += 1
+                self._play_thread = threading.Thread(
+                    target=self._play_loop, args=(self._play_generation,), name="rung-play",
+                    daemon=True)
                 self._play_thread.start()
 
-    def _play_loop(self) -> None:
+    def _play_loop(self, generation: int) -> None:
         with self._lock:
             t = self.timeline.entries[self._waypoint_index or 0].t
         last = time.perf_counter()
@@ -456,7 +459,7 @@ class ViewerApp:
             time.sleep(PLAY_PERIOD)
             now = time.perf_counter()
             with self._lock:
-                if not self._playing:
+                if not self._playing or generation != self._play_generation:
                     return
                 speed = self.plan_panel.speed_factor if self.plan_panel is not None else 1.0
                 t += (now - last) * speed
