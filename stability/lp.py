@@ -45,7 +45,6 @@ import numpy as np
 from stability.backend import DAQP_SOLVED, FEASIBILITY_TOLERANCE, INF, LinearProgram, solve_highs
 from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
-from stability.wrench import cross
 
 logger = logging.getLogger(__name__)
 
@@ -141,47 +140,73 @@ class ForceLimitedProblem:
         #: Solves answered by HiGHS rather than by the fast path.
         self.fallbacks = 0
         cs = contact_set
-        n = len(cs)
-        self._lever = cs.positions - cs.reference
-        self._length_scale = max(float(np.max(np.linalg.norm(self._lever, axis=1))), 1e-2)
-        # Pyramid edges: all of a rough contact's, one (its normal) for a frictionless one.
-        cos, sin = _circle(cs.edges)
+        n, r = len(cs), cs.edges
+        lever = cs.positions - cs.reference
+        self._length_scale = max(float((lever * lever).sum(axis=1).max()) ** 0.5, 1e-2)
+        # Each contact's frame (n, t1, t2) in the convention of stability.pyramid, and the
+        # wrench of each frame axis about the reference: K (n, 3, 6).
         normals = cs.normals
-        helper = np.zeros((n, 3))
+        # t1 = n x a / |n x a| with a = x, or y when |n_x| > 0.9; t2 = n x t1, which is
+        # (n (n . a) - a) / |n x a|.
         use_y = np.abs(normals[:, 0]) > 0.9
-        helper[:, 0] = ~use_y
-        helper[:, 1] = use_y
-        t1 = cross(normals, helper)
-        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-        t2 = cross(normals, t1)
-        mu = cs.mu[:, None, None]
-        directions = normals[:, None, :] + mu * (
-            cos[None, :, None] * t1[:, None, :] + sin[None, :, None] * t2[:, None, :]
-        )  # (n, r, 3), the convention of stability.pyramid
-        if np.all(cs.mu > 0.0):
-            self._directions = directions.reshape(-1, 3)
-            self._owner = np.repeat(np.arange(n), cs.edges)
-        else:
-            keep = np.ones((n, cs.edges), dtype=bool)
+        nx, ny, nz = normals.T
+        along = np.where(use_y, ny, nx)  # n . a
+        inverse = 1.0 / np.sqrt(1.0 - along * along)  # 1 / |n x a|
+        axes = np.empty((n, 3, 3))
+        axes[:, 0] = normals
+        axes[:, 1, 0] = np.where(use_y, -nz, 0.0)
+        axes[:, 1, 1] = np.where(use_y, 0.0, nz)
+        axes[:, 1, 2] = np.where(use_y, nx, -ny)
+        axes[:, 2] = normals * along[:, None]
+        axes[:, 2, 0] -= ~use_y
+        axes[:, 2, 1] -= use_y
+        axes[:, 1:] *= inverse[:, None, None]
+        # lever x a = S a with S the lever's cross-product matrix, scaled by the spread.
+        lx, ly, lz = (lever / self._length_scale).T
+        S_t = np.zeros((n, 3, 3))  # S transposed
+        S_t[:, 1, 0], S_t[:, 2, 0] = -lz, ly
+        S_t[:, 0, 1], S_t[:, 2, 1] = lz, -lx
+        S_t[:, 0, 2], S_t[:, 1, 2] = -ly, lx
+        K = np.empty((n, 3, 6))
+        K[:, :, :3] = axes
+        np.matmul(axes, S_t, out=K[:, :, 3:])
+        # Edge j of contact i is n + mu (cos_j t1 + sin_j t2): coefficients C (n, r, 3).
+        cos, sin = _circle(r)
+        C = np.empty((n, r, 3))
+        C[:, :, 0] = 1.0
+        np.multiply(cs.mu[:, None], cos, out=C[:, :, 1])
+        np.multiply(cs.mu[:, None], sin, out=C[:, :, 2])
+        columns = C @ K  # (n, r, 6): (edge, its moment over the spread) per edge
+        owner = np.repeat(np.arange(n), r)
+        if not cs.mu.all():  # a frictionless contact has one edge, its normal
+            keep = np.ones((n, r), dtype=bool)
             keep[cs.mu == 0.0, 1:] = False
-            self._directions = directions[keep]
-            self._owner = np.nonzero(keep)[0]
-        m = len(self._owner)
-        # Newton-Euler over the edge weights: force rows, then moment rows over the spread.
-        G = np.empty((6, m))
-        G[:3] = self._directions.T
-        G[3:] = cross(self._lever[self._owner], self._directions).T / self._length_scale
-        self._G = G
-        #: ``owner[k] == i`` as a matrix (n, m): sums edge quantities per contact.
-        self._per_contact = np.zeros((n, m))
-        self._per_contact[self._owner, np.arange(m)] = 1.0
-        names = list(cs.effector_limits)
-        self._effector_caps = np.array([cs.effector_limits[name] for name in names])
-        self._per_effector = np.zeros((len(names), n))
-        for row, name in enumerate(names):
-            self._per_effector[row, cs.members(name)] = 1.0
+            columns = columns[keep]
+            owner = owner[keep.ravel()]
+        columns = columns.reshape(-1, 6)
+        self._owner = owner
+        self._n_edges = m = len(owner)
+        self._columns = columns  # (m, 6): the dual's rows G_k (edge, moment / spread)
+        self._G = columns.T  # (6, m) Newton-Euler over edge weights
+        self._directions = columns[:, :3]
+        # Every contact has r edges unless one is frictionless: then sums over a contact's
+        # edges need the matrix ``owner[k] == i`` (n, m) instead of a reshape.
+        self._uniform = m == n * r
+        self._shape = (n, r)
+        self._per_contact = None
+        if not self._uniform:
+            self._per_contact = np.zeros((n, m))
+            self._per_contact[owner, np.arange(m)] = 1.0
+        limits = cs.effector_limits
+        self._effector_caps = np.array(list(limits.values()), dtype=float)
+        limited = np.array([cs.effectors.index(name) for name in limits], dtype=int)
+        #: Membership (e, n) of the capped effectors' contacts.
+        self._per_effector = (cs.effector_index[None, :] == limited[:, None]).astype(float)
         self._load: float | None = None
         self._model: daqp.Model | None = None
+        self._cover_cache: np.ndarray | None = None
+        self._cap_rows_cache: np.ndarray | None = None
+        self._repair_cache: np.ndarray | None = None
         if load is not None:
             self._prepare(float(load))
 
@@ -197,9 +222,7 @@ class ForceLimitedProblem:
         """Divisors of the Newton-Euler rows, shape (6,): force [N] then moment [N m]."""
         if self._load is None:
             raise StabilityInputError("the problem has no load scale before its first solve")
-        scale = np.full(6, self._load)
-        scale[3:] *= self._length_scale
-        return scale
+        return self._scale.copy()
 
     def _prepare(self, load: float) -> None:
         if not (math.isfinite(load) and load > 0.0):
@@ -207,70 +230,91 @@ class ForceLimitedProblem:
         self._load = load
         self._scale = np.full(6, load)
         self._scale[3:] *= self._length_scale
-        cs = self.contact_set
-        m = len(self._owner)
-        # Caps the solver sees, as rows over the edge weights: (P / cap) * (edge sums) <= s.
-        contact_coef = load / cs.max_force
-        effector_coef = load / self._effector_caps if self.capped else np.zeros(0)
-        kept_contacts = np.flatnonzero(contact_coef >= 1.0 / UNBOUNDED_CAP)
-        kept_effectors = np.flatnonzero(effector_coef >= 1.0 / UNBOUNDED_CAP)
-        # cover (m, k): how much each kept cap's multiplier z covers each edge's dual row.
-        kc = len(kept_contacts)
-        cover = np.zeros((m, kc + len(kept_effectors)))
-        column_of = np.full(len(cs), -1)
-        column_of[kept_contacts] = np.arange(kc)
-        columns = column_of[self._owner]
-        edges = np.flatnonzero(columns >= 0)
-        cover[edges, columns[edges]] = contact_coef[self._owner[edges]]
-        for column, e in enumerate(kept_effectors, start=kc):
-            members = self._per_effector[e, self._owner] > 0.0
-            cover[members, column] = effector_coef[e]
-        self._cover = cover
-        self._cap_rows = np.vstack(
-            [
-                contact_coef[kept_contacts, None] * self._per_contact[kept_contacts],
-                effector_coef[kept_effectors, None]
-                * (self._per_effector[kept_effectors] @ self._per_contact),
-            ]
-        )  # (k, m): the primal's cap rows over the edge weights
-        # Which kept cap repairs a violated dual row: the edge's own contact cap if kept,
-        # else an effector cap that covers it; -1 when none does.
-        repair = columns.copy()
-        for column in range(cover.shape[1] - 1, kc - 1, -1):
-            repair[(repair < 0) & (cover[:, column] > 0.0)] = column
-        self._repair = repair
-        k = cover.shape[1]
+        m = self._n_edges
+        owner = self._owner
+        # Caps the solver sees: (P / cap) * (edge sums) <= s, for caps below UNBOUNDED_CAP
+        # loads, as dual rows G_k . y - sum_caps coef z_cap <= 0 (one z per kept cap).
+        contact_coef = load / self.contact_set.max_force
+        kept = contact_coef >= 1.0 / UNBOUNDED_CAP
+        kc = int(kept.sum())
+        self._kept_contacts = np.flatnonzero(kept)
+        kept_effectors = np.zeros(0, dtype=int)
+        if self.capped and len(self._effector_caps):
+            effector_coef = load / self._effector_caps
+            kept_effectors = np.flatnonzero(effector_coef >= 1.0 / UNBOUNDED_CAP)
+        self._kept_effectors = kept_effectors
+        k = kc + len(kept_effectors)
         n_dual = 6 + k
-        rows = [np.hstack([self._G.T, -cover])]
-        upper = [np.zeros(m)]
-        lower = [np.full(m, -INF)]
+        A = np.zeros((m + (1 if k else 0), n_dual))
+        A[:m, :6] = self._columns
+        edges = np.arange(m)
+        if kc == len(kept):  # every contact cap kept: column 6 + i for contact i
+            A[edges, 6 + owner] = -contact_coef[owner]
+        elif kc:
+            column_of = np.full(len(kept), -1)
+            column_of[self._kept_contacts] = np.arange(kc)
+            columns = column_of[owner]
+            covered = columns >= 0
+            A[edges[covered], 6 + columns[covered]] = -contact_coef[owner[covered]]
+        if len(kept_effectors):
+            members = self._per_effector[kept_effectors][:, owner].T > 0.0  # (m, e)
+            A[:m, 6 + kc :] = members * -effector_coef[kept_effectors]
         if k:
-            budget = np.zeros((1, n_dual))
-            budget[0, 6:] = 1.0
-            rows.append(budget)
-            upper.append(np.ones(1))
-            lower.append(np.full(1, -INF))
-        self._dual_A = np.vstack(rows)
-        self._edge_rows = self._dual_A[:m]  # G_k . y - cover_k . z per edge
-        self._cost = np.zeros(6 + k)
-        self._n_edges = m
-        bound_upper = np.full(n_dual, INF)
-        bound_lower = np.concatenate([np.full(6, -INF), np.zeros(k)])
+            A[m, 6:] = 1.0  # the budget: sum z <= 1
+        self._dual_A = A
+        self._edge_rows = A[:m]  # G_k . y - cover_k . z per edge
+        self._cover_cache = None
+        self._cap_rows_cache = None
+        self._repair_cache = None
+        self._cost = np.zeros(n_dual)
         self._n_dual = n_dual
+        upper = np.full(n_dual + len(A), INF)
+        upper[n_dual : n_dual + m] = 0.0
+        lower = np.full(n_dual + len(A), -INF)
+        lower[6:n_dual] = 0.0  # z >= 0
+        if k:
+            upper[-1] = 1.0
         self._model = daqp.Model()
         self._model.settings = {"primal_tol": DUAL_PRIMAL_TOLERANCE, "eps_prox": 0.0}
         exit_flag, _ = self._model.setup(
             np.eye(n_dual) * DUAL_REGULARIZATION,
-            np.zeros(n_dual),
-            self._dual_A,
-            np.concatenate([bound_upper, *upper]),
-            np.concatenate([bound_lower, *lower]),
-            np.zeros(n_dual + len(self._dual_A), dtype=np.int32),
+            self._cost,
+            A,
+            upper,
+            lower,
+            np.zeros(len(upper), dtype=np.int32),
         )
         if exit_flag < 0:
             logger.info("daqp refused the support QP's set-up (flag %d); HiGHS will solve it",
                         exit_flag)
             self._model = None
+
+    @property
+    def _cover(self) -> np.ndarray:
+        """(m, k): how much each kept cap's multiplier covers each edge's dual row."""
+        if self._cover_cache is None:
+            self._cover_cache = -self._dual_A[: self._n_edges, 6:]
+        return self._cover_cache
+
+    @property
+    def _cap_rows(self) -> np.ndarray:
+        """The primal's kept cap rows (k, m) over the edge weights (each ``<= s``)."""
+        if self._cap_rows_cache is None:
+            self._cap_rows_cache = np.ascontiguousarray(self._cover.T)
+        return self._cap_rows_cache
+
+    @property
+    def _repair(self) -> np.ndarray:
+        """For each edge, the kept cap whose multiplier repairs a violated dual row: its own
+        contact's if kept, else an effector cap that covers it; -1 when none does."""
+        if self._repair_cache is None:
+            column_of = np.full(len(self.contact_set), -1)
+            column_of[self._kept_contacts] = np.arange(len(self._kept_contacts))
+            repair = column_of[self._owner]
+            for column in range(self._cover.shape[1] - 1, len(self._kept_contacts) - 1, -1):
+                repair[(repair < 0) & (self._cover[:, column] > 0.0)] = column
+            self._repair_cache = repair
+        return self._repair_cache
 
     def _scaled(self, wrench) -> np.ndarray:
         wrench = np.asarray(wrench, dtype=float)
@@ -285,11 +329,17 @@ class ForceLimitedProblem:
     # -- answers ---------------------------------------------------------------------------
 
     def _forces(self, u: np.ndarray) -> np.ndarray:
-        return self._load * (self._per_contact @ (u[:, None] * self._directions))
+        weighted = u[:, None] * self._directions
+        if self._uniform:
+            return self._load * weighted.reshape(*self._shape, 3).sum(axis=1)
+        return self._load * (self._per_contact @ weighted)
 
     def _upper_bound(self, u: np.ndarray) -> float:
         """The largest share of any real cap (kept or not) the edge weights ``u`` use."""
-        normal = self._load * (self._per_contact @ u)  # [N] per contact
+        if self._uniform:
+            normal = self._load * u.reshape(self._shape).sum(axis=1)  # [N] per contact
+        else:
+            normal = self._load * (self._per_contact @ u)
         ratio = float((normal / self.contact_set.max_force).max())
         if len(self._effector_caps):
             ratio = max(ratio, float((self._per_effector @ normal / self._effector_caps).max()))

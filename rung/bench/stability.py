@@ -2,8 +2,9 @@
 
 Stances come from :func:`stability.examples.ladder_stance` with 1, 2 and 5 contacts per limb
 (4, 8 and 20 contacts). Queries are seeded random CoMs in front of the ladder. The same run
-times ``scipy.optimize.linprog`` (HiGHS) on the identical LP as the baseline, and the CoM
-region's build time and batch ``contains`` throughput.
+times ``scipy.optimize.linprog`` (HiGHS) on the identical LP as the baseline, the batch call
+for one stance and many loads, and the CoM region's build time and batch ``contains``
+throughput; it ends with the targets and whether this run met them. Progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import time
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from stability import (
+    STANDARD_GRAVITY,
     ContactSet,
     ForceLimitedProblem,
     TooManyVerticesError,
@@ -30,6 +33,15 @@ HAND_LIMIT = 120.0  # [N] per hand contact
 CONTACTS_PER_LIMB = (1, 2, 5)
 #: The slow methods get fewer queries; their times are seconds, not microseconds.
 SLOW_QUERIES = {"hull": 20, "minkowski": 3}
+#: Issue 8's targets [s]: (what, contacts, column, limit).
+TARGETS = (
+    ("one-shot evaluate(method='lp')", 4, "one_shot", 60e-6),
+    ("one-shot evaluate(method='lp')", 20, "one_shot", 200e-6),
+    ("prepared ForceLimitedProblem.solve", 20, "prepared", 60e-6),
+    ("CoM region build", 20, "region_build", 30e-3),
+)
+#: Throughput target of ``CoMRegion.contains`` [CoMs/s].
+CONTAINS_TARGET = 1e6
 
 
 def _coms(count: int, seed: int = 0) -> np.ndarray:
@@ -63,33 +75,48 @@ def _format(seconds: float | None) -> str:
 
 
 def run(*, repeats: int) -> None:
-    console = Console(width=132)
+    console = Console(width=140)
+    progress = Console(stderr=True)
     table = Table(title=f"stability: median time per query ({repeats} seeded CoMs, {MASS:g} kg)")
     columns = [
         "contacts",
         "lp (evaluate)",
         "lp (prepared)",
+        "lp (batch, per load)",
         "linprog baseline",
-        "speed-up",
+        "speed-up (prepared)",
+        "HiGHS answers",
         "cone",
         "hull",
         "minkowski",
     ]
     for column in columns:
-        table.add_column(column, justify="right")
+        table.add_column(escape(column), justify="right")
     region_table = Table(title="CoM region (Bretl-Lall iterative projection, tolerance 1 mm)")
     for column in ("contacts", "LPs", "vertices", "build", "contains [CoMs/s]"):
-        region_table.add_column(column, justify="right")
+        region_table.add_column(escape(column), justify="right")
 
+    measured: dict[tuple[int, str], float] = {}
+    rates = {}
     for per_limb in CONTACTS_PER_LIMB:
         contacts = ladder_stance(per_limb, mass=MASS, hand_limit=HAND_LIMIT)
+        n = len(contacts)
+        progress.log(f"{n} contacts: lp, prepared, batch and linprog")
         coms = _coms(repeats)
         contact_set = ContactSet.build(contacts)
-        problem = ForceLimitedProblem(contact_set)
-        wrenches = [-disturbance_wrench(c, MASS, reference=contact_set.reference) for c in coms]
+        problem = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY)
+        wrenches = np.array(
+            [-disturbance_wrench(c, MASS, reference=contact_set.reference) for c in coms]
+        )
         one_shot = _median_time(lambda c, s=contacts: evaluate(s, c, MASS), coms)
         prepared = _median_time(problem.solve, wrenches)
+        answers = problem.solve_many(wrenches)
+        exact_share = sum(a.exact for a in answers) / len(answers)
+        batch_start = time.perf_counter()
+        ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).solve_many(wrenches)
+        batch = (time.perf_counter() - batch_start) / len(wrenches)
         baseline = _median_time(problem.solve_exact, wrenches[: max(repeats // 4, 1)])
+        progress.log(f"{n} contacts: cone, hull, minkowski")
         cone = _median_time(lambda c, s=contacts: evaluate(s, c, MASS, method="cone"), coms)
         slow = {}
         for method, count in SLOW_QUERIES.items():
@@ -100,31 +127,51 @@ def run(*, repeats: int) -> None:
             except TooManyVerticesError:
                 slow[method] = None
         table.add_row(
-            str(len(contacts)),
+            str(n),
             _format(one_shot),
             _format(prepared),
+            _format(batch),
             _format(baseline),
             f"{baseline / prepared:.0f}x",
+            f"{100 * exact_share:.1f} %",
             _format(cone),
             _format(slow["hull"]),
             _format(slow["minkowski"]),
         )
+        progress.log(f"{n} contacts: CoM region")
         region = com_region(contacts, MASS)
-        batch = _coms(1_000_000, seed=1)
+        batch_coms = _coms(1_000_000, seed=1)
         start = time.perf_counter()
-        region.contains(batch)
-        rate = len(batch) / (time.perf_counter() - start)
+        region.contains(batch_coms)
+        rate = len(batch_coms) / (time.perf_counter() - start)
         region_table.add_row(
-            str(len(contacts)),
+            str(n),
             str(region.lp_count),
             "empty" if region.empty else str(len(region.polygon.vertices)),
             _format(region.build_time),
             f"{rate:.2e}",
         )
+        measured.update({(n, "one_shot"): one_shot, (n, "prepared"): prepared,
+                         (n, "region_build"): region.build_time})
+        rates[n] = rate
+
+    targets = Table(title="targets (issue 8), this run")
+    for column in ("target", "contacts", "limit", "measured", "met"):
+        targets.add_column(column, justify="right")
+    for what, n, key, limit in TARGETS:
+        value = measured[(n, key)]
+        targets.add_row(escape(what), str(n), "<= " + _format(limit), _format(value),
+                        "yes" if value <= limit else "NO")
+    for n, rate in rates.items():
+        targets.add_row("CoMRegion.contains", str(n), f">= {CONTAINS_TARGET:.0e}/s",
+                        f"{rate:.2e}/s", "yes" if rate >= CONTAINS_TARGET else "NO")
     console.print(table)
     console.print(region_table)
+    console.print(targets)
     console.print(
-        "targets on this machine: lp <= 20 us at 4 contacts and <= 60 us at 20 contacts, "
-        ">= 50x faster than linprog; CoM region build <= 30 ms, contains >= 1e6 CoMs/s. "
-        "'prepared' reuses one ForceLimitedProblem per stance, as a planner does."
+        "'prepared' reuses one ForceLimitedProblem per stance, as a planner does; 'batch' is "
+        "ForceLimitedProblem.solve_many over all the CoMs, set-up included, divided by their "
+        "number; 'HiGHS answers' is the share of lp answers decided by the exact LP (ratios "
+        "near 1, or bounds the check did not accept). Timings on a shared 2-core machine vary "
+        "by up to 2x with load."
     )
