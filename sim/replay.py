@@ -217,6 +217,10 @@ class ReplaySample:
         touching: Limb -> the world objects its contact links touch.
         body_contacts: ``link:object`` of robot links outside every limb touching the world.
         pad_errors: Supporting limb -> distance of its pad from the plan's [m].
+        forces: Limb -> (summed normal force [N], summed friction force magnitude [N]) the
+            engine applied on its contact links.
+        friction_use: Limb -> the largest |friction| / (mu normal) over its loaded points
+            [-] (1: sliding).
     """
 
     time: float
@@ -230,6 +234,8 @@ class ReplaySample:
     touching: Mapping[str, tuple[str, ...]]
     body_contacts: tuple[str, ...]
     pad_errors: Mapping[str, float]
+    forces: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    friction_use: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def joint_error(self) -> float:
@@ -246,6 +252,8 @@ class ReplaySample:
             "touching": {limb: list(objects) for limb, objects in self.touching.items()},
             "body_contacts": list(self.body_contacts),
             "pad_errors": dict(self.pad_errors),
+            "forces": {limb: list(f) for limb, f in self.forces.items()},
+            "friction_use": dict(self.friction_use),
         }
 
 
@@ -522,7 +530,8 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
             contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
                                             finger=grip)
             verdict = evaluate(contacts, waypoint.com, plan.mass, method="lp",
-                               effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY))
+                               effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY),
+                               allow_unused_limits=True)
             ratios.append(verdict.strength_ratio)
         result.append(ratios)
     return result
@@ -811,6 +820,8 @@ class _Runner:
             from sim.engine_contacts import TOUCH_DISTANCE, owners
 
             self.owners = owners(scene)
+            self.world_names = {body: name for name, body in sim.loaded.world.items()}
+            self.index_link = {index: name for name, index in sim.loaded.links.items()}
             self.touch_distance = TOUCH_DISTANCE
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
             if video is not None:
@@ -940,13 +951,46 @@ class _Runner:
             planned = self.data.oMf[self.pad_ids[limb]].translation
             pad_errors[limb] = float(np.linalg.norm(self.pads[limb].position() - planned))
         ratio = online_strength_ratio(scene, sim, points)
+        forces, friction_use = self._forces()
         return ReplaySample(
             time=round(t, 9), plan_time=plan_t, segment=phase.segment, phase=phase.name,
             base_error=base_error, base_angle_error=base_angle, joint_errors=errors,
             strength_ratio=ratio,
             touching={limb: tuple(sorted(v)) for limb, v in touching.items()},
-            body_contacts=tuple(sorted(body)), pad_errors=pad_errors,
+            body_contacts=tuple(sorted(body)), pad_errors=pad_errors, forces=forces,
+            friction_use=friction_use,
         )
+
+    def _forces(self) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+        """Per limb: the engine's summed normal and friction forces on its contact links,
+        and the largest friction use |f_t| / (mu f_n) of a loaded point."""
+        import pybullet
+
+        sim = self.simulation
+        friction = self.scene.config.friction
+        normal: dict[str, float] = {}
+        tangential: dict[str, np.ndarray] = {}
+        use: dict[str, float] = {}
+        names = sim.loaded.links
+        index_link = self.index_link
+        for point in pybullet.getContactPoints(bodyA=sim.loaded.robot,
+                                               physicsClientId=sim.client):
+            world = self.world_names.get(point[2])
+            owner = self.owners.get(index_link.get(point[3], ""))
+            if world is None or owner is None or point[9] <= 0.0:
+                continue
+            limb = owner[0]
+            f_t = point[10] * np.asarray(point[11]) + point[12] * np.asarray(point[13])
+            normal[limb] = normal.get(limb, 0.0) + float(point[9])
+            tangential[limb] = tangential.get(limb, np.zeros(3)) + f_t
+            mu = friction.ground if world == "ground" else friction.rungs
+            if point[9] > 1.0 and mu > 0:  # points under 1 N are settling noise
+                use[limb] = max(use.get(limb, 0.0),
+                                float(np.linalg.norm(f_t)) / (mu * float(point[9])))
+        del names
+        forces = {limb: (normal[limb], float(np.linalg.norm(tangential[limb])))
+                  for limb in normal}
+        return forces, use
 
     def _check(self, sample: ReplaySample, phase: _Phase, away_since, tracking_since):
         physics = self.settings.physics

@@ -10,8 +10,9 @@ checked the way a plan's are: holds within 1 mm, joint limits, collisions (only 
 foot's hold whitelisted in its lift and place) and ``lp`` stability of the three-point
 support; a fixture that fails a check raises instead of returning.
 
-Times follow one declared rule (:data:`SPEEDS`): each waypoint-to-waypoint step lasts as long
-as its slowest quantity needs at the speeds given there (at least ``MIN_STEP``).
+Times follow one declared rule (:func:`_piece_times`): each straight piece of the foot's path
+starts and ends at rest with a smooth (cubic) profile whose peak speed is the slowest quantity
+at the speeds of :data:`SPEEDS`.
 """
 
 from __future__ import annotations
@@ -136,31 +137,37 @@ class _Projector:
         return q
 
 
-def _time_steps(qs: list[np.ndarray], pads: list[np.ndarray]) -> list[float]:
-    """Times of ``qs`` from 0 by the fixture's rule (:data:`SPEEDS`, :data:`MIN_STEP`) [s]."""
+def _piece_times(qs: list[np.ndarray], pads: list[np.ndarray]) -> list[float]:
+    """Times of one straight piece of the path, from 0 [s]: the piece starts and ends at
+    rest and follows s(tau) = 3 tau^2 - 2 tau^3 (continuous velocity, no impulse at its
+    corners), its peak speed the slowest of :data:`SPEEDS` (each step at least
+    :data:`MIN_STEP` at constant speed)."""
     joint_speed, base_speed, pad_speed = SPEEDS
-    times = [0.0]
+    constant = [0.0]
     for k in range(1, len(qs)):
         a, b = qs[k - 1], qs[k]
-        step = max(
+        constant.append(constant[-1] + max(
             float(np.max(np.abs(b[7:] - a[7:]))) / joint_speed,
             float(np.linalg.norm(b[:3] - a[:3])) / base_speed,
             float(np.linalg.norm(pads[k] - pads[k - 1])) / pad_speed,
             MIN_STEP,
-        )
-        times.append(times[-1] + step)
-    return times
+        ))
+    total = constant[-1]
+    duration = 1.5 * total  # the profile's peak speed is 1.5 times its mean
+    tau = np.linspace(0.0, 1.0, 2001)
+    progress = 3 * tau**2 - 2 * tau**3
+    return [float(duration * np.interp(c / total, progress, tau)) for c in constant]
 
 
-def foot_move_plan(scene: Scene | None = None, move: FixtureMove | None = None, *,
-                   start_q: np.ndarray | None = None):
-    """The fixture plan of one foot move (see the module docstring); returns a
-    ``planner.Plan`` whose scene is ``ladder_caged`` (or ``scene``'s) without overrides."""
+def foot_move_plan(move: FixtureMove | None = None, *, scene_name: str = "ladder_caged",
+                   overrides: tuple[str, ...] = (), start_q: np.ndarray | None = None):
+    """The fixture plan of one foot move (see the module docstring) in the scene
+    ``scene_name`` with ``overrides`` (``--set`` strings); returns a ``planner.Plan``."""
     from ik import IKOptions, LadderFrame, StanceSolver, foot_target
     from planner.plan_file import Plan, PlanMove, Segment, Waypoint
     from scenes.validation import to_table
 
-    scene = Scene.load("ladder_caged") if scene is None else scene
+    scene = Scene.load(scene_name, overrides=list(overrides))
     move = FixtureMove() if move is None else move
     other = "right_foot" if move.limb == "left_foot" else "left_foot"
     start = {"left_hand": move.hands, "right_hand": move.hands, move.limb: move.from_rung,
@@ -203,8 +210,10 @@ def foot_move_plan(scene: Scene | None = None, move: FixtureMove | None = None, 
     progress = 0.0
     for kind, points in corners.items():
         qs, pads = [q.copy()], [points[0]]
+        times = [clock]
         rotation = T_start[:3, :3] if kind == "lift" else T_goal[:3, :3]
         for a, b in itertools.pairwise(points):
+            first = len(qs) - 1
             count = max(1, int(np.ceil(np.linalg.norm(b - a) / PATH_STEP)))
             for k in range(1, count + 1):
                 target = np.eye(4)
@@ -215,8 +224,10 @@ def foot_move_plan(scene: Scene | None = None, move: FixtureMove | None = None, 
                 posture = pin.interpolate(scene.model, start_q, goal_q, fraction)
                 qs.append(projector.project(qs[-1], holds, target, posture))
                 pads.append(target[:3, 3])
+            piece = _piece_times(qs[first:], pads[first:])
+            offset = times[-1]
+            times.extend(offset + t for t in piece[1:])
         q = qs[-1]
-        times = [clock + t for t in _time_steps(qs, pads)]
         clock = times[-1]
         checked = support_stance
         if whitelist[kind] is not None:
@@ -226,7 +237,7 @@ def foot_move_plan(scene: Scene | None = None, move: FixtureMove | None = None, 
             contacts = scene.contacts(q_k, support_stance)
             com = scene.center_of_mass(q_k)
             verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits,
-                               gravity=(0.0, 0.0, -GRAVITY))
+                               gravity=(0.0, 0.0, -GRAVITY), allow_unused_limits=True)
             close = scene.collisions(q_k, stance=checked, margin=0.2)
             clearance = close[0].distance if close else 0.2
             pair = f": {close[0].first} - {close[0].second}" if close else ""
@@ -244,8 +255,8 @@ def foot_move_plan(scene: Scene | None = None, move: FixtureMove | None = None, 
                          segments=(0, len(segments) - 1), planning_time=0.0,
                          min_strength_ratio=max(ratios), min_clearance=min(clearances))
     return Plan(
-        scene=scene.name,
-        overrides=(),
+        scene=scene_name,
+        overrides=tuple(overrides),
         parameters=to_table(scene.config),
         mass=mass,
         joint_names=scene.robot.joint_names,
