@@ -175,6 +175,15 @@ def test_app_steps_candidates_drags_the_com_and_moves_joints(caged_scene, solver
         assert not app.state().com_dragged
         assert app.state().verdicts["lp"].startswith("stable")
 
+        # a knee bent far lifts its foot off the rung: no verdict, and the page says why
+        knee = caged_scene.robot.joint_q_index("right_knee")
+        app.set_joint("right_knee", app.state().q[knee] + 0.8)
+        state = app.state()
+        assert state.verdicts == {} and state.lp_ratio is None
+        assert "right_foot" in app.verdict_panel.table.content
+        assert "rung_2" in app.verdict_panel.table.content
+        app.select_candidate(2)
+
         assert "update:" in app.verdict_panel.latency.content
     finally:
         app.close()

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes import GRAVITY, Scene, Stance
+from scenes import GRAVITY, ContactExtractionError, Scene, Stance
+from stability import StabilityError
 from web.candidate_panel import CandidatePanel, default_stance
 from web.contact_view import FORCE_SCALE, ContactView
 from web.evaluation import MINKOWSKI_BUDGET, PoseEvaluation, SupportModel
@@ -307,8 +308,12 @@ class ViewerApp:
         self._support = None
         self._error = ""
         if contacts:
-            self._support = SupportModel(contacts, mass, effector_limits, gravity=self._gravity,
-                                         minkowski_budget=self.minkowski_budget)
+            try:
+                self._support = SupportModel(contacts, mass, effector_limits,
+                                             gravity=self._gravity,
+                                             minkowski_budget=self.minkowski_budget)
+            except StabilityError as error:  # shown in the page; the pose is still drawn
+                self._error = f"these contacts cannot be evaluated: {error}"
         else:
             self._error = f"no contacts: the pose touches none of its holds ({stance})"
         self.robot_view.show(self._q)
@@ -510,7 +515,7 @@ class ViewerApp:
             try:
                 contacts = self.scene.contacts(q, stance)
                 error = ""
-            except ValueError as failure:  # a holding limb left its hold
+            except ContactExtractionError as failure:  # a holding limb left its hold
                 contacts, error = [], str(failure)
             nearest = self.scene.collisions(q, stance=stance, margin=CLEARANCE_PROBE)
             clearance = min((c.distance for c in nearest), default=CLEARANCE_PROBE)
