@@ -35,12 +35,16 @@ class CoMRegion:
 
     Attributes:
         frame: Plane through the contacts' mean point, normal to gravity.
-        polygon: Inner approximation in ``frame`` coordinates [m]; every point of it is
-            feasible, and no feasible point lies beyond an edge by more than ``tolerance``.
+        polygon: Inner approximation in ``frame`` coordinates [m]; every vertex is an LP
+            answer checked feasible (forces within the pyramids and caps, Newton-Euler to
+            1e-6 of the load), so every point of it is, and no feasible point lies beyond an
+            edge by more than ``tolerance``.
             None when the stance can hold no CoM at all.
         tolerance: Refinement tolerance [m].
         lp_count: LPs solved to build it.
         build_time: Wall time of the build [s].
+        fallback_lps: LPs that HiGHS answered because daqp's answer failed its feasibility
+            check (:data:`stability.backend.FEASIBILITY_TOLERANCE`) or said infeasible.
     """
 
     frame: PlaneFrame
@@ -48,6 +52,7 @@ class CoMRegion:
     tolerance: float
     lp_count: int
     build_time: float
+    fallback_lps: int = 0
 
     @property
     def empty(self) -> bool:
@@ -155,7 +160,8 @@ def com_region(
 
     points = [lp.support(np.array([np.cos(a), np.sin(a)])) for a in (0.0, 2.1, 4.2)]
     if any(point is None for point in points):
-        return CoMRegion(frame, None, tolerance, lp.count, time.perf_counter() - start)
+        return CoMRegion(frame, None, tolerance, lp.count, time.perf_counter() - start,
+                         lp.fallbacks)
     initial = ConvexPolygon.hull_of(np.array(points))
     if len(initial.vertices) < 3:
         # Two first directions met at one sharp vertex, or the region is a point or a
@@ -164,7 +170,8 @@ def com_region(
             points.append(lp.support(np.array([np.cos(angle), np.sin(angle)])))
         initial = ConvexPolygon.hull_of(np.array(points))
         if len(initial.vertices) < 3:
-            return CoMRegion(frame, initial, tolerance, lp.count, time.perf_counter() - start)
+            return CoMRegion(frame, initial, tolerance, lp.count, time.perf_counter() - start,
+                             lp.fallbacks)
 
     # Each pending edge (a, b) of the counter-clockwise inner polygon is checked once along
     # its outward normal; a point found beyond it by more than the tolerance splits it in two.
@@ -187,7 +194,8 @@ def com_region(
             points.append(point)
             pending.extend([(a, point), (point, b)])
     polygon = ConvexPolygon.hull_of(np.array(points))
-    return CoMRegion(frame, polygon, tolerance, lp.count, time.perf_counter() - start)
+    return CoMRegion(frame, polygon, tolerance, lp.count, time.perf_counter() - start,
+                     lp.fallbacks)
 
 
 def _horizontal_axes(down: np.ndarray) -> np.ndarray:

@@ -10,26 +10,31 @@ units of the load ``P`` [N] (``m |g|``; the edges have unit normal component, so
                             (P / L_e) sum_{i in e} sum_j u_ij <= s  (every capped effector).
 
 Every row is scaled by the load, not by the largest cap, so caps of any size leave the
-problem well conditioned; a cap above :data:`UNBOUNDED_CAP` times the load is left out of the
-solver's problem (it cannot bind unless the stance needs internal forces that large), but the
-reported ratio is always measured against every real cap.
+problem well conditioned. A cap above :data:`UNBOUNDED_CAP` times the load is left out of the
+solver's problem (it can bind only if the stance needs internal forces that large); the
+reported ratio is still measured against every real cap.
 
 daqp solves the LP's dual, ``max b . y`` over ``G_ij . y <= (P / F_i) z_i + sum_e (P / L_e)
-z_e``, ``z >= 0``, ``sum z <= 1``, with a tiny regularisation, in 6 + (number of caps)
-variables. Every solve then measures, from the solver's output and in plain arithmetic:
+z_e``, ``z >= 0``, ``sum z <= 1``, regularised by :data:`DUAL_REGULARIZATION`, in
+6 + (number of caps) variables. From its output, every solve computes in plain arithmetic:
 
-- a **lower bound** on ``s*``: the dual point, made exactly feasible, has ``b . y <= s*``
+- a **lower bound** on ``s*``: the dual point, made exactly feasible, gives ``b . y <= s*``
   (weak duality);
-- an **upper bound**: the multipliers are edge weights, clipped to ``u >= 0``, so the forces
-  lie exactly in their pyramids; their Newton-Euler residual is checked against
-  :data:`~stability.backend.FEASIBILITY_TOLERANCE` times the load, and the ratio they use of
-  every cap is the upper bound.
+- an **upper bound**: the multipliers are edge weights; clipped to ``u >= 0`` they give forces
+  exactly inside their pyramids, whose Newton-Euler residual is checked against
+  :data:`~stability.backend.FEASIBILITY_TOLERANCE` (1e-6 of the load), and the largest share
+  of any cap they use is the reported ratio.
 
-The answer is returned when both bounds lie on the same side of 1 by more than
-:data:`DECISION_WINDOW` and within :data:`RATIO_GAP` of each other; otherwise (residual above
-tolerance, bounds that straddle 1 or are far apart, an infeasibility not certified by a
-large lower bound) the same LP is solved exactly by HiGHS, whose answer passes the same
-residual check.
+The fast answer is returned only when the residual passes, the bounds are consistent and
+within :data:`RATIO_GAP` (1e-5) of each other, and both lie on one side of 1 by more than
+:data:`DECISION_WINDOW` (1e-5); a lower bound above :data:`UNSUPPORTABLE_RATIO` certifies
+``inf``. Everything else (ratios near 1, a residual above tolerance, an infeasibility the
+bound does not certify, a daqp failure) is solved exactly by HiGHS
+(:func:`stability.backend.solve_highs`), whose answer passes the same residual check or
+raises :class:`~stability.errors.SolverError`. What the fast path delivers is therefore: forces
+that balance the load to 1e-6 of it, inside every pyramid, using at most ``strength_ratio``
+of every cap, with ``strength_ratio`` within 1e-5 of the optimum; ``stable`` decided by these
+bounds only more than 1e-5 from 1.
 """
 
 from __future__ import annotations
@@ -318,8 +323,10 @@ class ForceLimitedProblem:
 
     def _scaled(self, wrench) -> np.ndarray:
         wrench = np.asarray(wrench, dtype=float)
-        if wrench.shape != (6,):
-            raise StabilityInputError(f"wrench must have shape (6,), got {wrench.shape}")
+        if wrench.shape != (6,) or not np.isfinite(wrench).all():
+            raise StabilityInputError(
+                f"wrench must be 6 finite numbers [N, N m], got {wrench.tolist()}"
+            )
         if self._load is None:
             force = float(np.linalg.norm(wrench[:3]))
             moment = float(np.linalg.norm(wrench[3:])) / self._length_scale
@@ -363,7 +370,9 @@ class ForceLimitedProblem:
         ``wrench`` is what the contacts must apply (``-w_d``), with moments about the contact
         set's reference point.
         """
-        b = self._scaled(wrench)
+        return self._solve_scaled(self._scaled(wrench))
+
+    def _solve_scaled(self, b: np.ndarray) -> Support:
         if self._model is None:
             return self._exact(b)
         cost = self._cost
@@ -381,7 +390,10 @@ class ForceLimitedProblem:
             upper = self._upper_bound(u)
             lower = self._lower_bound(b, x)
             decided = upper <= 1.0 - DECISION_WINDOW or lower > 1.0 + DECISION_WINDOW
-            if decided and upper <= lower * (1.0 + RATIO_GAP):
+            # A lower bound above the upper one means the forces' residual (within tolerance)
+            # hides an infeasibility: only the exact LP can tell.
+            consistent_bounds = lower <= upper * (1.0 + 1e-9)
+            if decided and consistent_bounds and upper <= lower * (1.0 + RATIO_GAP):
                 return self._answer(upper, u, residual, False, lower)
         elif self._lower_bound(b, x) >= UNSUPPORTABLE_RATIO:
             # The contacts would need a million times their limits; the multipliers of an
@@ -390,13 +402,21 @@ class ForceLimitedProblem:
         return self._exact(b)
 
     def solve_many(self, wrenches) -> list[Support]:
-        """:meth:`solve` for each row of ``wrenches``, shape (k, 6) [N, N m]."""
+        """:meth:`solve` for each row of ``wrenches``, shape (k, 6) [N, N m]: one stance,
+        many loads. The set-up is done once and the wrenches are scaled together; each
+        answer passes the same checks as :meth:`solve`."""
         wrenches = np.asarray(wrenches, dtype=float)
         if wrenches.ndim != 2 or wrenches.shape[1] != 6:
             raise StabilityInputError(
                 f"wrenches must have shape (k, 6), got {wrenches.shape}"
             )
-        return [self.solve(wrench) for wrench in wrenches]
+        if not len(wrenches):
+            return []
+        if not np.all(np.isfinite(wrenches)):
+            raise StabilityInputError("wrenches must be finite")
+        self._scaled(wrenches[0])  # sets the load scale from the first when none was given
+        scaled = wrenches / self._scale
+        return [self._solve_scaled(b) for b in scaled]
 
     def _lower_bound(self, b: np.ndarray, x: np.ndarray) -> float:
         """``s* >= b . y / sum z`` for the dual point ``(y, z)`` made exactly feasible."""

@@ -26,8 +26,11 @@ class Verdict:
             the order of the contacts; None when the method gives none or nothing supports it.
         residual: Largest error of ``forces`` against the required wrench [N or N m]; 0.0
             when there are no forces.
-        exact: False when ``strength_ratio`` is a certified upper bound within 5e-6 relative of
-            the optimum (the ``lp`` method's fast path) rather than the optimum itself.
+        exact: False when ``strength_ratio`` comes from the ``lp`` method's fast path: the
+            largest share of any cap that ``forces`` use (forces exactly in their pyramids,
+            Newton-Euler within 1e-6 of the load), checked to be within 1e-5 relative of a
+            certified lower bound on the optimum, and more than 1e-5 away from 1; True for an
+            LP optimum (HiGHS) or a method without a fast path.
         solve_time: Wall time the method took [s].
     """
 

@@ -265,6 +265,22 @@ def test_ratios_near_one_are_decided_by_the_exact_lp():
         assert (answer.strength_ratio <= 1.0) == (offset < 0)
 
 
+@pytest.mark.parametrize(("beyond", "supported"), [(1e-2, False), (1e-4, False), (1e-6, False),
+                                                  (-1e-6, True), (-1e-3, True)])
+def test_infeasible_answers_near_the_boundary_are_confirmed(beyond, supported):
+    """Flat feet, CoM ``beyond`` [m] past the toe edge (0.14 m): unsupportable past it. Far
+    out, the dual bound certifies it; near the edge, HiGHS confirms."""
+    feet = flat_feet(1000.0)
+    contact_set = ContactSet.build(feet)
+    problem = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY)
+    com = [0.14 + beyond, 0.0, 0.9]
+    answer = problem.solve(-disturbance_wrench(com, MASS, reference=contact_set.reference))
+    assert np.isfinite(answer.strength_ratio) == supported
+    assert np.isfinite(reference_ratio(feet, com, MASS)) == supported
+    if not supported and beyond < 1e-3:
+        assert problem.fallbacks == 1  # decided by the exact LP
+
+
 def test_batch_solve_matches_single_solves():
     contacts, com = balanced_stance(np.random.default_rng(12), 6, n_effectors=3)
     contact_set = ContactSet.build(contacts)

@@ -29,7 +29,8 @@ def test_example_matches_an_independent_lp():
 
 def test_misspelt_effector_limit_is_an_error_with_a_suggestion():
     data = mutate(lambda d: d.update(effector_limits={"left_hnd": 117.72, "right_hand": 117.72}))
-    with pytest.raises(StanceFileError, match=r"stance.json: .*'left_hnd'.*did you mean 'left_hand'"):
+    expected = r"stance.json: .*'left_hnd'.*did you mean 'left_hand'"
+    with pytest.raises(StanceFileError, match=expected):
         parse_stance(data, source="stance.json")
     unrelated = mutate(lambda d: d.update(effector_limits={"tail": 10.0}))
     with pytest.raises(StanceFileError, match="'tail'") as info:
