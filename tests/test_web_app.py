@@ -270,19 +270,17 @@ def test_configuration_map_and_replay_files(tmp_path):
     np.testing.assert_allclose(to_scene(np.arange(9.0)), [0, 1, 2, 3, 4, 5, 6, 8, 7])
     with pytest.raises(ViewerInputError, match="lacks"):
         configuration_map(["a"], ["a", "b"])
-    good = tmp_path / "replay.json"
-    good.write_text(json.dumps({"segments": [
-        {"segment": 1, "predicted_strength_ratio": 0.34, "measured_strength_ratio": "inf",
-         "status": "fell"}]}))
-    (item,) = load_replay(good, 2)
-    assert (item.segment, item.predicted, item.measured, item.status) == (1, 0.34,
-                                                                          float("inf"), "fell")
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"segments": [{"segment": 5}]}))
-    with pytest.raises(ViewerInputError, match=r"segments\[0\]\.segment = 5"):
+    bad.write_text(json.dumps({"completed": True, "reason": "ok",
+                               "segments": [{"index": 5}]}))
+    with pytest.raises(ViewerInputError, match=r"segments\[0\]\.index = 5"):
         load_replay(bad, 2)
-    bad.write_text(json.dumps({"segments": [{"measured_strength_ratio": -1}]}))
-    with pytest.raises(ViewerInputError, match="measured_strength_ratio = -1"):
+    bad.write_text(json.dumps({"completed": True, "reason": "ok",
+                               "segments": [{"index": 0, "measured_ratio": -1}]}))
+    with pytest.raises(ViewerInputError, match="measured_ratio = -1"):
+        load_replay(bad, 2)
+    bad.write_text(json.dumps({"segments": []}))
+    with pytest.raises(ViewerInputError, match="completed = None"):
         load_replay(bad, 2)
 
 
@@ -326,22 +324,55 @@ def test_view_defaults_to_loopback():
     assert args.host == "127.0.0.1" and args.port == 8080 and args.plan is None
 
 
+def _replay_result(plan, tmp_path: Path) -> Path:
+    """A replay result of the fixture plan in the layout ``rung replay --json`` prints (the
+    dataclasses of sim.replay with made-up measurements: no physics runs here)."""
+    from sim.replay import ReplayFailure, SegmentVerdict
+
+    failure = ReplayFailure(kind="lost_hold", time=1.9, plan_time=1.4, segment=1, move=0,
+                            phase="track", limb="right_foot",
+                            reason="right_foot lost rung_2 for 0.1 s", value=0.1, limit=0.1)
+    segments = [
+        SegmentVerdict(index=0, kind="shift", moving_limb=None, move=0, status="completed",
+                       failure=None, start=0.0, end=0.5, predicted_ratio=0.206,
+                       predicted_ratio_at_torque=0.206, measured_ratio=0.31,
+                       measured_ratio_median=0.25, max_joint_error=0.01, worst_joint="waist_yaw",
+                       max_base_error=0.002),
+        SegmentVerdict(index=1, kind="swing", moving_limb="left_foot", move=0, status="failed",
+                       failure=failure, start=0.5, end=1.9, predicted_ratio=0.344,
+                       predicted_ratio_at_torque=0.35, measured_ratio=float("inf"),
+                       measured_ratio_median=0.9, max_joint_error=0.05, worst_joint="left_knee",
+                       max_base_error=0.03),
+    ]
+    path = tmp_path / "fixture_plan.replay.json"
+    path.write_text(json.dumps({"completed": False, "reason": failure.reason,
+                                "failure": failure.to_dict(), "finger_torque": 1.5,
+                                "segments": [s.to_dict() for s in segments], "samples": []}))
+    return path
+
+
 def test_replay_ratios_are_listed_next_to_the_plan(caged_scene, solver, server, plan_file,
                                                    tmp_path):
     from web.server import ViewerApp
 
-    replay_file = tmp_path / "replay.json"
-    replay_file.write_text(json.dumps({"segments": [
-        {"segment": 0, "predicted_strength_ratio": 0.206, "measured_strength_ratio": 0.31},
-        {"segment": 1, "predicted_strength_ratio": 0.344, "measured_strength_ratio": None,
-         "status": "fell: left_foot lost rung_3"}]}))
     timeline = Timeline(load_plan(plan_file))
-    replay = load_replay(replay_file, len(timeline.plan.segments))
+    replay = load_replay(_replay_result(timeline.plan, tmp_path), len(timeline.plan.segments))
+    assert not replay.completed and replay.finger_torque == 1.5
+    assert replay.segments[1].measured == float("inf")
+    assert replay.segments[1].reason == "right_foot lost rung_2 for 0.1 s"
     app = ViewerApp(server, caged_scene, timeline=timeline, replay=replay, solver=solver,
                     plan_name="fixture.json")
     try:
         table = app.plan_panel.replay_table.content
-        assert "| 1 | shift | - | 0.206 | 0.310 | - |" in table
-        assert "| 2 | swing | left_foot | 0.344 | - | fell: left_foot lost rung_3 |" in table
+        assert "did not complete: right_foot lost rung_2" in table
+        assert "| 1 | shift | - | 0.206 | 0.206 | 0.310 | 0.250 | completed |" in table
+        assert ("| 2 | swing | left_foot | 0.344 | 0.350 | inf | 0.900 | failed: right_foot "
+                "lost rung_2 for 0.1 s |") in table
     finally:
         app.close()
+
+
+def test_rung_view_finds_the_replay_beside_the_plan(tmp_path):
+    from rung.cli.view import replay_file_of
+
+    assert replay_file_of(str(tmp_path / "climb.json")) == tmp_path / "climb.replay.json"

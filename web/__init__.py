@@ -27,6 +27,7 @@ from web.evaluation import (
 )
 from web.playback import (
     MoveSummary,
+    Replay,
     ReplaySegment,
     Timeline,
     TimelineEntry,
@@ -44,6 +45,7 @@ __all__ = [
     "MoveSummary",
     "PortInUseError",
     "PoseEvaluation",
+    "Replay",
     "ReplaySegment",
     "SceneView",
     "SupportModel",

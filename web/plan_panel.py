@@ -7,7 +7,7 @@ import html
 import math
 from collections.abc import Callable, Sequence
 
-from web.playback import MoveSummary, ReplaySegment, Timeline
+from web.playback import MoveSummary, Replay, Timeline
 
 
 def _ratio(value: float | None) -> str:
@@ -32,16 +32,24 @@ def moves_markdown(moves: Sequence[MoveSummary], current: int | None) -> str:
     return "\n".join(lines)
 
 
-def replay_markdown(timeline: Timeline, replay: Sequence[ReplaySegment]) -> str:
-    """Predicted (plan) and measured (replay) strength ratios per replayed segment."""
-    lines = ["| segment | kind | limb | predicted | measured | status |",
-             "|---|---|---|---|---|---|"]
-    for item in replay:
+def replay_markdown(timeline: Timeline, replay: Replay) -> str:
+    """The replay's verdict, then predicted (plan) and measured (physics) strength ratios per
+    replayed segment."""
+    torque = ("" if replay.finger_torque is None
+              else f" at finger torque {replay.finger_torque:g} N m")
+    verdict = "completed" if replay.completed else "did not complete"
+    lines = [f"Replay{torque}: {verdict}: {html.escape(replay.reason)}", "",
+             "| segment | kind | limb | predicted | at torque | measured (max) | median | "
+             "status |",
+             "|---|---|---|---|---|---|---|---|"]
+    for item in replay.segments:
         segment = timeline.plan.segments[item.segment]
+        status = item.status + (f": {item.reason}" if item.reason else "")
         lines.append(
             f"| {item.segment + 1} | {segment.kind} | {segment.moving_limb or '-'} | "
-            f"{_ratio(item.predicted)} | {_ratio(item.measured)} | "
-            f"{html.escape(item.status) or '-'} |"
+            f"{_ratio(item.predicted)} | {_ratio(item.predicted_at_torque)} | "
+            f"{_ratio(item.measured)} | {_ratio(item.measured_median)} | "
+            f"{html.escape(status).replace('|', '/') or '-'} |"
         )
     return "\n".join(lines)
 
@@ -53,14 +61,14 @@ class PlanPanel:
         server: The caller's ``viser.ViserServer``.
         timeline: The plan's timeline, or None when the plan could not be read.
         error: The plan's error, shown in the page ("" when there is none).
-        replay: Replayed segments to compare (empty without a replay).
+        replay: The replay result to compare (None without one).
         replay_error: The replay file's error ("" when there is none).
         on_step: Called with a timeline index when the slider moves.
         on_play: Called with True (play) or False (pause).
     """
 
     def __init__(self, server, timeline: Timeline | None, *, error: str = "",
-                 replay: Sequence[ReplaySegment] = (), replay_error: str = "",
+                 replay: Replay | None = None, replay_error: str = "",
                  on_step: Callable[[int], None], on_play: Callable[[bool], None],
                  title: str = "Plan") -> None:
         self.timeline = timeline
@@ -92,9 +100,7 @@ class PlanPanel:
             if replay_error:
                 server.gui.add_markdown(f"**The replay could not be read:** {replay_error}")
             self.replay_table = None
-            if replay:
-                server.gui.add_markdown("Replay: predicted (plan) vs measured (physics) "
-                                        "strength ratio")
+            if replay is not None:
                 self.replay_table = server.gui.add_markdown(replay_markdown(timeline, replay))
 
         @self.slider.on_update

@@ -68,12 +68,43 @@ class MoveSummary:
 
 @dataclass(frozen=True)
 class ReplaySegment:
-    """Predicted (plan) and measured (physics) strength ratios of one replayed segment [-]."""
+    """One replayed segment: the plan's predicted and the physics' measured ``lp`` strength
+    ratios [-] (None when not evaluated; ``inf`` when nothing could hold the load).
+
+    Attributes:
+        segment: Index of the segment in the plan.
+        status: ``completed``, ``failed`` or ``not_run`` (the replay's word).
+        predicted: Largest ratio the plan gives its waypoints.
+        predicted_at_torque: The same, recomputed at the replay's finger torque.
+        measured: Largest ratio of the engine's contacts during the segment.
+        measured_median: Median of those.
+        reason: The failure, when ``failed`` ("" otherwise).
+    """
 
     segment: int
+    status: str
     predicted: float | None
+    predicted_at_torque: float | None
     measured: float | None
-    status: str = ""
+    measured_median: float | None
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Replay:
+    """A replay result (``rung replay plan.json --json``) as the viewer lists it.
+
+    Attributes:
+        completed: Whether the whole plan completed in physics.
+        reason: One sentence: completed, or the first failure.
+        finger_torque: Finger joint torque limit of the replay [N m] (None if not given).
+        segments: The replayed segments, in plan order.
+    """
+
+    completed: bool
+    reason: str
+    finger_torque: float | None
+    segments: tuple[ReplaySegment, ...]
 
 
 def _group_moves(plan: Plan) -> list[tuple[int, int]]:
@@ -203,44 +234,67 @@ def _ratio(path: str, value) -> float | None:
     return float(value)
 
 
-def load_replay(path: str | Path, segment_count: int) -> tuple[ReplaySegment, ...]:
-    """Read a replay result's predicted and measured ratios per segment.
+def load_replay(path: str | Path, segment_count: int) -> Replay:
+    """Read the JSON that ``rung replay plan.json --json`` prints.
 
-    The replay's file format is not fixed yet; this reads a JSON object whose ``segments``
-    list holds, per replayed segment, ``predicted_strength_ratio`` and
-    ``measured_strength_ratio`` (numbers, ``"inf"`` or null), optionally ``segment`` (its
-    index in the plan; default its position) and ``status``.
+    Uses its ``completed``, ``reason``, ``finger_torque`` and, per entry of ``segments``,
+    ``index``, ``status``, ``predicted_ratio``, ``predicted_ratio_at_torque``,
+    ``measured_ratio``, ``measured_ratio_median`` and ``failure.reason``; other keys (the
+    samples, the settings) are ignored.
 
     Raises:
-        ViewerInputError: the file is unreadable, not JSON or a field is malformed.
+        ViewerInputError: the file is unreadable, not JSON, or a used field is malformed or
+            names a segment the plan does not have (``segment_count`` segments).
     """
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except OSError as error:
         raise ViewerInputError(str(path), None, f"a readable replay file ({error.strerror})"
-                            ) from error
+                               ) from error
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ViewerInputError(str(path), None, f"a JSON replay file ({error})") from error
-    if not isinstance(data, Mapping) or not isinstance(data.get("segments"), list):
-        raise ViewerInputError(f"{path}: segments", None if not isinstance(data, Mapping)
-                            else data.get("segments"), "a list of replayed segments")
-    result = []
+    if not isinstance(data, Mapping):
+        raise ViewerInputError(str(path), type(data).__name__,
+                               "a JSON object as printed by rung replay --json")
+    for key in ("completed", "reason", "segments"):
+        if key not in data:
+            raise ViewerInputError(f"{path}: {key}", None,
+                                   "a field of rung replay --json's output (missing)")
+    if not isinstance(data["completed"], bool):
+        raise ViewerInputError(f"{path}: completed", data["completed"], "true or false")
+    if not isinstance(data["segments"], list):
+        raise ViewerInputError(f"{path}: segments", data["segments"],
+                               "a list of replayed segments")
+    torque = data.get("finger_torque")
+    if torque is not None and (isinstance(torque, bool) or not isinstance(torque, (int, float))):
+        raise ViewerInputError(f"{path}: finger_torque", torque, "a torque [N m] or null")
+    segments = []
     for position, item in enumerate(data["segments"]):
         where = f"{path}: segments[{position}]"
         if not isinstance(item, Mapping):
             raise ViewerInputError(where, item, "an object")
-        index = item.get("segment", position)
+        index = item.get("index")
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < segment_count:
-            raise ViewerInputError(f"{where}.segment", index,
-                                f"a segment index 0..{segment_count - 1} of the plan")
-        status = item.get("status", "")
-        result.append(ReplaySegment(
+            raise ViewerInputError(f"{where}.index", index,
+                                   f"a segment index 0..{segment_count - 1} of the plan")
+        failure = item.get("failure")
+        reason = ""
+        if isinstance(failure, Mapping):
+            reason = str(failure.get("reason", ""))
+        elif failure is not None:
+            raise ViewerInputError(f"{where}.failure", failure, "an object or null")
+        segments.append(ReplaySegment(
             segment=index,
-            predicted=_ratio(f"{where}.predicted_strength_ratio",
-                             item.get("predicted_strength_ratio")),
-            measured=_ratio(f"{where}.measured_strength_ratio",
-                            item.get("measured_strength_ratio")),
-            status=str(status),
+            status=str(item.get("status", "")),
+            predicted=_ratio(f"{where}.predicted_ratio", item.get("predicted_ratio")),
+            predicted_at_torque=_ratio(f"{where}.predicted_ratio_at_torque",
+                                       item.get("predicted_ratio_at_torque")),
+            measured=_ratio(f"{where}.measured_ratio", item.get("measured_ratio")),
+            measured_median=_ratio(f"{where}.measured_ratio_median",
+                                   item.get("measured_ratio_median")),
+            reason=reason,
         ))
-    return tuple(result)
+    return Replay(completed=data["completed"], reason=str(data["reason"]),
+                  finger_torque=None if torque is None else float(torque),
+                  segments=tuple(segments))

@@ -13,7 +13,6 @@ import math
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +23,7 @@ from web.candidate_panel import CandidatePanel, default_stance
 from web.contact_view import FORCE_SCALE, ContactView
 from web.evaluation import MINKOWSKI_BUDGET, PoseEvaluation, SupportModel
 from web.plan_panel import PlanPanel
-from web.playback import ReplaySegment, Timeline, configuration_map
+from web.playback import Replay, Timeline, configuration_map
 from web.pose_panel import PosePanel
 from web.robot_view import RobotView
 from web.scene_view import SceneView
@@ -165,7 +164,7 @@ class ViewerApp:
         scene: The scene to show.
         timeline: A plan's timeline to play (None without a plan).
         plan_error: Why the given plan could not be read, shown in the page ("" if none).
-        replay: Replayed segments (predicted vs measured ratios) to list.
+        replay: The plan's replay result (predicted vs measured ratios) to list.
         replay_error: Why the replay file could not be read ("" if none).
         solver: An ``ik.StanceSolver`` for the scene (built on first use when None).
         candidates: Candidates solved per stance by default.
@@ -181,7 +180,7 @@ class ViewerApp:
         *,
         timeline: Timeline | None = None,
         plan_error: str = "",
-        replay: Sequence[ReplaySegment] = (),
+        replay: Replay | None = None,
         replay_error: str = "",
         solver=None,
         candidates: int = 4,

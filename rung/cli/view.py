@@ -34,7 +34,9 @@ def add_parser(subparsers) -> None:
     add_scene_arguments(parser, default=None,
                         default_help="the plan's scene, else ladder_caged")
     parser.add_argument("--replay", metavar="FILE",
-                        help="replay result (JSON) of the plan: predicted vs measured ratios")
+                        help="the plan's replay result, as `rung replay PLAN --json > FILE` "
+                             "writes it: predicted vs measured strength ratios (default "
+                             "PLAN_NAME.replay.json beside the plan, when it exists)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1: this machine only)")
     parser.add_argument("--port", type=bounded_int(0, 65535, reason="0 picks a free port"),
@@ -78,6 +80,13 @@ def check_port(host: str, port: int) -> None:
                                ) from error
     finally:
         probe.close()
+
+
+def replay_file_of(plan: str) -> Path:
+    """Where ``rung view`` looks for a plan's replay result when --replay is not given:
+    ``NAME.replay.json`` beside ``NAME.json``."""
+    path = Path(plan)
+    return path.with_name(f"{path.stem}.replay.json")
 
 
 def _load_plan(args: argparse.Namespace):
@@ -126,10 +135,14 @@ def run(args: argparse.Namespace) -> int:
             plan_error = f"{args.plan}: {error}"
             timeline = None
             print(f"rung view: error: {plan_error}", file=sys.stderr)
-    replay, replay_error = (), ""
-    if args.replay and timeline is not None:
+    replay, replay_error = None, ""
+    replay_path = args.replay
+    if replay_path is None and args.plan:
+        beside = replay_file_of(args.plan)
+        replay_path = str(beside) if beside.is_file() else None
+    if replay_path and timeline is not None:
         try:
-            replay = load_replay(args.replay, len(timeline.plan.segments))
+            replay = load_replay(replay_path, len(timeline.plan.segments))
         except InputError as error:
             replay_error = str(error)
             print(f"rung view: error: {replay_error}", file=sys.stderr)
