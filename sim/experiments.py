@@ -43,13 +43,13 @@ def _table5(scene, quick, progress, workers=None):
 def _table4(scene, quick, progress, workers=None):
     from sim.table4 import run_table4
 
-    return run_table4(scene, quick=quick, progress=progress)
+    return run_table4(scene, quick=quick, progress=progress, workers=workers)
 
 
 def _accuracy(scene, quick, progress, workers=None):
     from sim.accuracy import run_accuracy
 
-    return run_accuracy(Scene.load("flat_ground"), scene, quick=quick, progress=progress)
+    return run_accuracy(scene, quick=quick, progress=progress, workers=workers)
 
 
 EXPERIMENTS: dict[str, Experiment] = {

@@ -66,6 +66,13 @@ class HoldResult:
         finger_torque: Finger joint torque limit used [N m].
         friction: The engine's combined robot/world friction, read back from PyBullet:
             {"ground": mu, "rungs": mu} (rungs and cage; absent kinds left out) [-].
+        max_friction_ratio: Largest |friction force| / normal force over the sampled engine
+            contact points with a normal force above 1 N (None if there was none) [-]; it
+            cannot exceed the engine's mu.
+        torque_usage: Largest |motor torque| / limit of each non-finger joint after release
+            [-], the five largest (1.0: that servo saturated, its joint gave way).
+        released_ratio: ``lp`` strength ratio of the engine's own contact points at the first
+            sample after release (NaN when not evaluated) [-].
     """
 
     held: bool
@@ -78,6 +85,9 @@ class HoldResult:
     settings: SimSettings
     finger_torque: float
     friction: dict
+    max_friction_ratio: float | None
+    torque_usage: dict
+    released_ratio: float
 
     def to_dict(self) -> dict:
         return {
@@ -89,6 +99,9 @@ class HoldResult:
             "final_drift": self.final_drift,
             "finger_torque": self.finger_torque,
             "friction": self.friction,
+            "max_friction_ratio": self.max_friction_ratio,
+            "torque_usage": self.torque_usage,
+            "released_ratio": ratio_json(self.released_ratio),
             "settings": self.settings.to_dict(),
             "samples": [
                 {
@@ -211,6 +224,9 @@ def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) ->
     away_since: dict[str, float] = {}
     lost: dict[str, float] = {}
     fell_at = None
+    friction_ratio = None
+    usage: dict[str, float] = {}
+    released_ratio = math.nan
     total = settings.pin_time + settings.hold_time
     while simulation.time < total - 1e-12:
         if simulation.pinned and simulation.time >= settings.pin_time - 1e-12:
@@ -232,9 +248,17 @@ def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) ->
         for limb in holds:
             links = scene.robot.limbs[limb].contact_links
             forces[limb] = float(sum(p.normal_force for p in points if p.link in links))
+        for p in points:
+            if p.normal_force > 1.0:
+                used = float(np.linalg.norm(p.friction_force)) / p.normal_force
+                friction_ratio = used if friction_ratio is None else max(friction_ratio, used)
         ratio = online_strength_ratio(scene, simulation, points) if evaluate_online else math.nan
         samples.append(HoldSample(simulation.time, drift, ratio, touching, forces, len(points)))
         if not simulation.pinned:
+            if math.isnan(released_ratio) and not math.isnan(ratio):
+                released_ratio = ratio
+            for joint, used in simulation.torque_usage().items():
+                usage[joint] = max(usage.get(joint, 0.0), used)
             for limb in holds:
                 if limb in touching:
                     away_since.pop(limb, None)
@@ -267,6 +291,9 @@ def _run(scene, simulation, stance, holds, settings, torque, evaluate_online) ->
         settings,
         torque,
         simulation.friction,
+        friction_ratio,
+        {j: round(u, 4) for j, u in sorted(usage.items(), key=lambda item: -item[1])[:5]},
+        released_ratio,
     )
 
 

@@ -39,6 +39,7 @@ class EngineContact:
     normal: np.ndarray
     normal_force: float
     distance: float
+    friction_force: np.ndarray
 
 
 def engine_friction(loaded: PybulletScene) -> dict[str, float]:
@@ -161,6 +162,11 @@ class Simulation:
         #: Names of the servoed joints, the order of :meth:`track` and :meth:`joint_positions`.
         self.servo_joints: tuple[str, ...] = tuple(names)
         self._joint_indices = indices
+        #: Joint name -> torque limit its servo runs at [N m] (fingers at the finger torque).
+        self.torque_limits = {
+            name: force for name, force in zip(robot.joint_values(self.q0), forces, strict=True)
+        }
+        self._finger_joints = set(finger_joints)
         self._servo_forces = forces
         pybullet.setJointMotorControlArray(
             self.loaded.robot,
@@ -284,6 +290,19 @@ class Simulation:
             mass += link_mass
         return total / mass
 
+    def torque_usage(self) -> dict[str, float]:
+        """|applied motor torque| / its limit for every non-finger joint at the last step [-]
+        (1 means the servo is saturated)."""
+        names = [n for n in self.torque_limits if n not in self._finger_joints]
+        states = pybullet.getJointStates(
+            self.loaded.robot, [self.loaded.joints[n] for n in names], physicsClientId=self.client
+        )
+        return {
+            name: abs(state[3]) / self.torque_limits[name]
+            for name, state in zip(names, states, strict=True)
+            if self.torque_limits[name] > 0
+        }
+
     def contacts(self) -> list[EngineContact]:
         """Every contact point between the robot and the world at this step."""
         points = pybullet.getContactPoints(bodyA=self.loaded.robot, physicsClientId=self.client)
@@ -300,6 +319,8 @@ class Simulation:
                     normal=np.asarray(point[7], dtype=float),
                     normal_force=float(point[9]),
                     distance=float(point[8]),
+                    friction_force=point[10] * np.asarray(point[11], dtype=float)
+                    + point[12] * np.asarray(point[13], dtype=float),
                 )
             )
         return found

@@ -1,66 +1,288 @@
-"""The paper's four-point ladder experiment (section V, Tables III and IV), in PyBullet.
+"""The paper's four-point ladder experiment (section V, Tables III and IV) as a threshold
+comparison in PyBullet.
 
-A four-point ladder pose within Table III's bounds comes from the stance IK. Bisection finds
-the least finger torque at which PyBullet holds it (to 5 %, 20 % with ``--quick``), and the
-limits are taken at that torque, so the robot barely holds, as in the paper (within 10 %).
-At those limits the paper's convex hull (``hull``) had to have its foot and finger limits
-scaled up before it predicted support (by factors of 6 to 9); a faithful force-limited
-estimator (``lp``) should give a strength ratio of about 1.
+For several four-point poses from the stance IK (every accepted candidate, none selected by
+what PyBullet does with it) and a declared sweep of pelvis loads (gravity only included), two
+least finger torques are found and compared:
+
+- physical: the least finger torque at which PyBullet holds the pose, bracketed by bisection
+  on log torque (the report says to how many per cent);
+- predicted, per estimator: the least finger torque at which its strength ratio is 1, with
+  every finger contact's cap and the hands' finger totals scaled with the torque (Eq 7), by
+  bisection on the estimator's verdict (its ratio falls monotonically as the caps grow).
+
+predicted / physical near 1 is a faithful estimator; the paper's hull needed its finger limits
+scaled 6-9x (Table IV), i.e. predicted / physical of 6-9. Every constant is in
+:class:`Table4Config`, printed with its reason in the report.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from scenes import GRAVITY, Scene
+from scenes import FINGERS_SUFFIX, GRAVITY, Scene
 from sim.engine_contacts import effector_limits as engine_limits
 from sim.engine_contacts import to_contacts
-from sim.errors import SimError
+from sim.errors import SimError, SimInputError
 from sim.hold import external_wrench, hold_pose
 from sim.limits import scale_limits
 from sim.physics import Simulation
+from sim.pool import run_tasks
 from sim.predict import strength_ratio
-from sim.report import Progress, Report, markdown_table, no_progress
+from sim.report import Progress, Report, markdown_table, no_progress, physics_section
 from sim.search import bisect
 from sim.settings import SimSettings
 
 logger = logging.getLogger(__name__)
 
-STANCE = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
-#: Force on the pelvis, as a fraction of m g (backwards and up). This humanoid's hands hook
-#: over the rungs, so under gravity alone its four-point pose holds with almost no grip (the
-#: palms pull by their normal force); this load, like leaning out on a rope, makes the grip
-#: matter as it did for the paper's robot.
-LOAD = (-0.4, 0.0, 0.5)
-#: The paper's Table IV rows: (foot scale, finger scale); None = foot limits unscaled.
-TABLE_IV_ROWS = [
-    (None, 1.0),
-    (None, 2.0),
-    (None, 3.0),
-    (None, 4.0),
-    (None, 5.0),
-    (8.0, 6.0),
-    (6.0, 7.0),
-    (4.0, 8.0),
-    (3.0, 9.0),
-]
-TABLE_IV_PAPER = [False, False, False, False, False, False, True, True, True]
+METHODS = ("lp", "minkowski", "hull", "cone")
 
 
-def four_point_poses(scene: Scene, candidates: int) -> list:
-    """The accepted IK candidates of the four-point stance, best first."""
+@dataclass(frozen=True)
+class Table4Config:
+    """Every constant of the experiment.
+
+    Attributes:
+        stance: The four-point stance (limb=rung).
+        candidates: IK candidates asked for; every accepted one is a pose of the study.
+        loads: Pelvis forces as fractions of m g, (x, y, z), x away from the ladder
+            negative; (0, 0, 0) is gravity only.
+        torque_range: PyBullet search interval, as multiples of the robot file's finger
+            torque (low end, high end) [-].
+        tolerance: PyBullet bisection stops when high / low - 1 is below this [-].
+        prediction_range: Estimator search interval, multiples of the robot file's torque.
+        prediction_tolerance: Estimator bisection's relative bracket [-].
+        hold_time: PyBullet hold after release per trial [s].
+        grid_x: Load grid (x, in m g) over which the report shows ``lp``'s least finger
+            torque for the first pose: where the fingers matter at all.
+        grid_z: Load grid (z, in m g), the same.
+    """
+
+    stance: str = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+    candidates: int = 2
+    loads: tuple[tuple[float, float, float], ...] = (
+        (0.0, 0.0, 0.0),
+        (-0.4, 0.0, 0.5),
+        (-0.4, 0.0, 0.8),
+        (-0.6, 0.0, 0.8),
+        (0.4, 0.0, 0.0),
+        (0.4, 0.0, 0.2),
+    )
+    torque_range: tuple[float, float] = (0.01, 4.0)
+    tolerance: float = 0.1
+    prediction_range: tuple[float, float] = (1e-4, 1e3)
+    prediction_tolerance: float = 1e-3
+    hold_time: float = 1.5
+    grid_x: tuple[float, ...] = (-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4)
+    grid_z: tuple[float, ...] = (-0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8)
+
+    def __post_init__(self) -> None:
+        if (
+            isinstance(self.candidates, bool)
+            or not isinstance(self.candidates, int)
+            or (self.candidates < 1)
+        ):
+            raise SimInputError(f"Table4Config.candidates must be >= 1, got {self.candidates!r}")
+        if not self.loads or any(len(load) != 3 for load in self.loads):
+            raise SimInputError(f"Table4Config.loads must be (x, y, z) triples, got {self.loads!r}")
+        for name in ("torque_range", "prediction_range"):
+            low, high = getattr(self, name)
+            if not 0 < low < high:
+                raise SimInputError(
+                    f"Table4Config.{name} must be 0 < low < high, got {getattr(self, name)!r}"
+                )
+        for name in ("tolerance", "prediction_tolerance", "hold_time"):
+            if not getattr(self, name) > 0:
+                raise SimInputError(f"Table4Config.{name} must be > 0, got {getattr(self, name)!r}")
+
+    @classmethod
+    def quick(cls) -> Table4Config:
+        return cls(
+            candidates=1,
+            loads=((0.0, 0.0, 0.0), (-0.6, 0.0, 0.8)),
+            tolerance=0.3,
+            hold_time=1.0,
+            grid_x=(-0.6, 0.0, 0.4),
+            grid_z=(0.0, 0.8),
+        )
+
+    def describe(self) -> list[tuple[str, str, str]]:
+        """(name, value, reason) rows for the report."""
+        loads = "; ".join("(" + ", ".join(f"{v:g}" for v in load) + ")" for load in self.loads)
+        return [
+            ("stance", self.stance, "section V's four-point pose, within Table III's bounds"),
+            ("candidates", str(self.candidates), "every accepted IK candidate is a pose"),
+            (
+                "loads [m g]",
+                loads,
+                "gravity only, then loads where lp needs finger force (the grid below): "
+                "lifts with a pull away from the ladder (-x), pushes towards it (+x)",
+            ),
+            (
+                "torque_range",
+                f"{self.torque_range[0]:g}-{self.torque_range[1]:g} x",
+                "PyBullet search, around the robot file's torque",
+            ),
+            ("tolerance", f"{100 * self.tolerance:g} %", "PyBullet bracket (log bisection)"),
+            ("hold_time", f"{self.hold_time:g} s", "PyBullet hold per trial"),
+            (
+                "prediction_range",
+                f"{self.prediction_range[0]:g}-{self.prediction_range[1]:g} x",
+                "estimator search; 0 is tested first",
+            ),
+            (
+                "prediction_tolerance",
+                f"{100 * self.prediction_tolerance:g} %",
+                "estimator bracket",
+            ),
+        ]
+
+
+def four_point_poses(scene: Scene, config: Table4Config) -> list:
+    """Every accepted IK candidate of the stance, in the IK's order."""
     from ik import StanceSolver
 
-    stance = scene.parse_stance(STANCE)
-    solutions = StanceSolver(scene).candidates(stance, candidates)
+    stance = scene.parse_stance(config.stance)
+    solutions = StanceSolver(scene).candidates(stance, config.candidates)
     accepted = [s for s in solutions if s.success]
     if not accepted:
         reason = solutions[0].reason if solutions else "the IK returned no candidate"
-        raise SimError(f"no accepted IK candidate for {STANCE}: {reason}")
+        raise SimError(f"no accepted IK candidate for {config.stance}: {reason}")
     return accepted
+
+
+def least_predicted_grip(contacts, limits, com, mass, method, wrench, config) -> dict:
+    """The least finger scale (of the robot file's torque) at which ``method`` predicts
+    support: {"low", "high"} brackets it ("low" None: already at 0; "high" None: not even
+    at the range's end, "inf"); NaN bounds when the method refused."""
+
+    def ratio(grip: float) -> float:
+        if grip == 0.0:  # a zero cap is no contact: the finger contacts are left out
+            kept = [c for c in contacts if not c.effector.endswith(FINGERS_SUFFIX)]
+            if not kept:
+                return math.inf
+            caps = {e: v for e, v in limits.items() if not e.endswith(FINGERS_SUFFIX)}
+            return strength_ratio(kept, caps, com, mass, method, wrench)
+        scaled, scaled_limits = scale_limits(contacts, limits, finger=grip)
+        return strength_ratio(scaled, scaled_limits, com, mass, method, wrench)
+
+    at_zero = ratio(0.0)
+    if math.isnan(at_zero):
+        return {"low": math.nan, "high": math.nan}
+    if at_zero <= 1.0:
+        return {"low": None, "high": 0.0}
+    low, high = config.prediction_range
+    weak, strong = bisect(
+        lambda log_grip: ratio(math.exp(log_grip)) > 1.0,
+        math.log(low),
+        math.log(high),
+        math.log(1.0 + config.prediction_tolerance),
+    )
+    if weak is None:  # supported already at the range's low end
+        return {"low": 0.0, "high": low}
+    if strong is None:
+        return {"low": high, "high": None}
+    return {"low": math.exp(weak), "high": math.exp(strong)}
+
+
+def study_pose_load(scene_config, q, stance_text, com, mass, load, config, settings) -> dict:
+    """One (pose, load): PyBullet's least holding torque and every estimator's (a pool task)."""
+    scene = Scene(scene_config)
+    stance = scene.parse_stance(stance_text)
+    q = np.asarray(q)
+    nominal = scene.robot.limbs["left_hand"].finger_torque
+    force = np.asarray(load, dtype=float) * scene.robot.mass * GRAVITY
+    trials = []
+
+    def holds(grip: float) -> bool:
+        result = hold_pose(
+            scene,
+            q,
+            stance,
+            settings=settings,
+            finger_torque=grip * nominal,
+            evaluate_online=False,
+            external_force=force,
+        )
+        trials.append(
+            {
+                "grip": grip,
+                "held": result.held,
+                "reason": result.reason,
+                "saturated": [j for j, u in result.torque_usage.items() if u >= 0.99],
+            }
+        )
+        return result.held
+
+    # The physical threshold: holding at 0 torque first, then log bisection.
+    if holds(0.0):
+        physical = {"low": None, "high": 0.0}
+    else:
+        low, high = config.torque_range
+        weak, strong = bisect(
+            lambda log_grip: not holds(math.exp(log_grip)),
+            math.log(low),
+            math.log(high),
+            math.log(1.0 + config.tolerance),
+        )
+        if weak is None:
+            physical = {"low": 0.0, "high": low}
+        elif strong is None:
+            physical = {"low": high, "high": None}
+        else:
+            physical = {"low": math.exp(weak), "high": math.exp(strong)}
+    # Bisection assumes holding is monotone in the torque: check it above the threshold, at
+    # the robot file's torque and at the range's top (trials the bisection did not make).
+    if physical["high"] is not None:
+        for grip in (1.0, config.torque_range[1]):
+            if grip > physical["high"] and all(t["grip"] != grip for t in trials):
+                holds(grip)
+    contradicting = [
+        t
+        for t in trials
+        if physical["high"] is not None and t["grip"] > physical["high"] and not t["held"]
+    ]
+    com = np.asarray(com)
+    wrench = external_wrench(force, q[:3], com)
+    contacts = scene.contacts(q, stance)
+    limits = scene.effector_limits(stance)
+    predicted = {
+        method: least_predicted_grip(contacts, limits, com, mass, method, wrench, config)
+        for method in METHODS
+    }
+    # The same for the contact points PyBullet reports once the pinned pose has settled (at
+    # the holding torque, or the robot file's when none was found).
+    grip = physical["high"] if physical["high"] else 1.0
+    with Simulation(
+        scene,
+        q,
+        settings=settings,
+        finger_torque=grip * nominal,
+        closing_limbs=tuple(limb for limb, _ in stance.items() if scene.robot.limbs[limb].is_hand),
+        external_force=force,
+    ) as simulation:
+        simulation.step(round(settings.pin_time / settings.time_step))
+        engine = to_contacts(scene, simulation.contacts())
+        engine_com = simulation.center_of_mass()
+        friction = simulation.friction
+    engine_wrench = external_wrench(force, q[:3], engine_com)
+    predicted["lp (engine contacts)"] = least_predicted_grip(
+        engine, engine_limits(scene, engine), engine_com, mass, "lp", engine_wrench, config
+    )
+    return {
+        "load": list(load),
+        "physical": physical,
+        "predicted": predicted,
+        "trials": trials,
+        "monotone": not contradicting,
+        "engine_points": len(engine),
+        "friction": friction,
+    }
 
 
 def run_table4(
@@ -68,222 +290,274 @@ def run_table4(
     *,
     quick: bool = False,
     progress: Progress = no_progress,
-    load: tuple[float, float, float] = LOAD,
+    workers: int | None = None,
+    config: Table4Config | None = None,
 ) -> Report:
-    """Run the experiment; ``load`` is the force on the pelvis as a fraction of m g."""
-    settings = SimSettings(hold_time=1.0 if quick else 2.0)
-    tolerance = 0.2 if quick else 0.05  # relative bracket on the torque
-    nominal = scene.robot.limbs["left_hand"].finger_torque
-    force = np.asarray(load, dtype=float) * scene.robot.mass * GRAVITY
-    # The best-ranked candidate that PyBullet holds under the load at the robot file's torque
-    # (the search below starts from there).
-    rejected = []
-    for candidate in four_point_poses(scene, 1 if quick else 4):
-        check = hold_pose(
-            scene,
-            candidate.q,
-            candidate.stance,
-            settings=settings,
-            evaluate_online=False,
-            external_force=force,
-        )
-        if check.held:
-            solution = candidate
-            break
-        rejected.append(check.reason)
-    else:
-        raise SimError(
-            f"no accepted {STANCE} candidate holds under a load of {list(load)} m g at the "
-            f"robot file's finger torque ({nominal} N m): {'; '.join(rejected)}"
-        )
-    stance = solution.stance
-    q = solution.q
-    unloaded = hold_pose(
-        scene, q, stance, settings=settings, finger_torque=0.02 * nominal, evaluate_online=False
+    """Run the experiment on a ladder scene and return its report."""
+    if config is None:
+        config = Table4Config.quick() if quick else Table4Config()
+    settings = SimSettings(hold_time=config.hold_time)
+    poses = four_point_poses(scene, config)
+    tasks, keys = [], []
+    for number, solution in enumerate(poses):
+        for load in config.loads:
+            tasks.append(
+                (
+                    scene.config,
+                    np.asarray(solution.q),
+                    config.stance,
+                    np.asarray(solution.com),
+                    solution.mass,
+                    load,
+                    config,
+                    settings,
+                )
+            )
+            keys.append(number)
+    results = run_tasks(
+        study_pose_load,
+        tasks,
+        workers=workers,
+        progress=progress,
+        label="table4: PyBullet bisection per pose and load",
     )
-    trials = []
-    # PyBullet trials: both ends, then one per halving of the bracket; then the estimators.
-    expected = 2 + math.ceil(math.log2(math.log(50.0) / math.log(1.0 + tolerance))) + 1
-
-    def holds(weakening: float) -> bool:
-        torque = nominal * math.exp(-weakening)
-        result = hold_pose(
-            scene,
-            q,
-            stance,
-            settings=settings,
-            finger_torque=torque,
-            evaluate_online=False,
-            external_force=force,
-        )
-        trials.append({"finger_torque": torque, "held": result.held, "reason": result.reason})
-        progress(len(trials), expected, f"table4: PyBullet at {torque:.3f} N m")
-        return result.held
-
-    # Holding falls off as the torque drops below the robot file's (far above it, the squeeze
-    # itself throws the hands off the rung at release), so bisect on log(nominal / torque)
-    # from 0 (the robot file's torque) to log(50) (2 % of it).
-    strong, weak = bisect(holds, 0.0, math.log(50.0), math.log(1.0 + tolerance))
-    if strong is None:
-        raise SimError(
-            f"the four-point pose does not hold at the robot file's finger torque "
-            f"({nominal} N m): {trials[-1]['reason']}"
-        )
-    least = nominal * math.exp(-strong)  # holds here
-    barely = None if weak is None else nominal * math.exp(-weak)  # slips here
-    grip = least / nominal
-
-    contacts, limits = scale_limits(
-        scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
-    )
-    with Simulation(
-        scene,
-        q,
-        settings=settings,
-        finger_torque=least,
-        closing_limbs=("left_hand", "right_hand"),
-        external_force=force,
-    ) as simulation:
-        simulation.step(int(settings.pin_time / settings.time_step))
-        engine = to_contacts(scene, simulation.contacts())
-    engine_scaled, engine_caps = scale_limits(engine, engine_limits(scene, engine), finger=grip)
-    com, mass = solution.com, solution.mass
-    wrench = external_wrench(force, q[:3], com)
-    physical = {
-        source: {
-            m: strength_ratio(c, lim, com, mass, m, wrench)
-            for m in ("lp", "hull", "minkowski", "cone")
-        }
-        for source, (c, lim) in {
-            "scene": (contacts, limits),
-            "engine": (engine_scaled, engine_caps),
-        }.items()
-    }
     rows = []
-    for (foot, finger), paper in zip(TABLE_IV_ROWS, TABLE_IV_PAPER, strict=True):
-        scaled, scaled_limits = scale_limits(
-            contacts, limits, finger=finger, foot=1.0 if foot is None else foot
-        )
-        rows.append(
-            {
-                "foot_scale": foot,
-                "finger_scale": finger,
-                "hull": strength_ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0,
-                "lp": strength_ratio(scaled, scaled_limits, com, mass, "lp", wrench) <= 1.0,
-                "paper_hull": paper,
-            }
-        )
-
-    def hull_supports(finger: float) -> bool:
-        scaled, scaled_limits = scale_limits(contacts, limits, finger=finger)
-        return strength_ratio(scaled, scaled_limits, com, mass, "hull", wrench) <= 1.0
-
-    first_finger = bisect(lambda f: not hull_supports(f), 1.0, 10.0, 1e-3)[1]
-    progress(expected, expected, "table4: estimators")
+    for number, result in zip(keys, results, strict=True):
+        result["pose"] = number
+        rows.append(result)
+    nominal = scene.robot.limbs["left_hand"].finger_torque
+    first = poses[0]
+    grid = []
+    for x in config.grid_x:
+        for z in config.grid_z:
+            force = np.array([x, 0.0, z]) * scene.robot.mass * GRAVITY
+            com = np.asarray(first.com)
+            bracket = least_predicted_grip(
+                scene.contacts(first.q, first.stance),
+                scene.effector_limits(first.stance),
+                com,
+                first.mass,
+                "lp",
+                external_wrench(force, first.q[:3], com),
+                config,
+            )
+            grid.append({"x": x, "z": z, "lp": bracket})
     data = {
-        "stance": STANCE,
-        "load": list(load),
-        "candidates_rejected": rejected,
-        "unloaded_at_2_percent": {"held": unloaded.held, "reason": unloaded.reason},
-        "posture": solution.posture.to_dict(),
-        "com": solution.com.tolist(),
-        "nominal_finger_torque": nominal,
-        "least_finger_torque": least,
-        "slips_at": barely,
-        "margin": None if barely is None else 1.0 - barely / least,
-        "trials": trials,
-        "strength_ratio_at_physical_limits": physical,
-        "table_iv": rows,
-        "hull_first_finger_scale": first_finger,
+        "config": dataclasses.asdict(config),
         "settings": settings.to_dict(),
+        "friction": rows[0]["friction"],
+        "nominal_finger_torque": nominal,
+        "poses": [
+            {"posture": s.posture.to_dict(), "com": np.asarray(s.com).tolist()} for s in poses
+        ],
+        "rows": rows,
+        "ratios": [ratio_row(row) for row in rows],
+        "lp_grid": grid,
     }
-    return Report("table4", _markdown(data), data, {})
+    section = physics_section(settings, data["friction"], config.describe())
+    return Report("table4", _markdown(data, section), data, {})
 
 
-def _markdown(data: dict) -> str:
-    posture = data["posture"]
+def _middle(bracket: dict) -> float | None:
+    """Geometric middle of a bracket; 0 when it is at 0; None when open above or refused."""
+    low, high = bracket["low"], bracket["high"]
+    if high is None or (isinstance(high, float) and math.isnan(high)):
+        return None
+    if low is None or high == 0.0:
+        return 0.0
+    if low == 0.0:
+        return high / 2  # somewhere in (0, high]
+    return math.sqrt(low * high)
 
-    def fmt(value):
-        if value is None:
-            return "-"
-        if isinstance(value, float):
-            return "inf" if math.isinf(value) else ("n/a" if math.isnan(value) else f"{value:.3f}")
-        return str(value)
 
-    ratio_rows = [
-        [source] + [fmt(r[m]) for m in ("lp", "minkowski", "hull", "cone")]
-        for source, r in data["strength_ratio_at_physical_limits"].items()
-    ]
-    iv_rows = [
-        [
-            "-" if r["foot_scale"] is None else r["foot_scale"],
-            r["finger_scale"],
-            r["paper_hull"],
-            r["hull"],
-            r["lp"],
-        ]
-        for r in data["table_iv"]
-    ]
-    slips = data["slips_at"]
-    grasps = ", ".join(f"{k} {v:.3f} m" for k, v in posture["grasp_heights"].items())
-    yaws = ", ".join(f"{k} {v:.0f} deg" for k, v in posture["palm_yaws"].items())
+def ratio_row(row: dict) -> dict:
+    """predicted / physical per method: {"value", "low", "high"} (None where undefined:
+    a threshold at 0 or open)."""
+    physical = row["physical"]
+    out = {}
+    for method, bracket in row["predicted"].items():
+        p_low, p_high = bracket["low"], bracket["high"]
+        q_low, q_high = physical["low"], physical["high"]
+        if any(
+            v is None or v == 0.0 or (isinstance(v, float) and math.isnan(v))
+            for v in (p_low, p_high, q_low, q_high)
+        ):
+            out[method] = {"value": None, "low": None, "high": None}
+            continue
+        out[method] = {
+            "value": _middle(bracket) / _middle(physical),
+            "low": p_low / q_high,
+            "high": p_high / q_low,
+        }
+    return out
+
+
+def _bracket_text(bracket: dict, nominal: float) -> str:
+    low, high = bracket["low"], bracket["high"]
+    if isinstance(high, float) and math.isnan(high):
+        return "refused"
+    if high == 0.0:
+        return "0 (no grip needed)"
+    if high is None:
+        return f"> {low * nominal:.3g} (not in range)"
+    if low == 0.0:
+        return f"<= {high * nominal:.3g}"
+    return f"{math.sqrt(low * high) * nominal:.3g} (bracketed to {100 * (high / low - 1):.1f} %)"
+
+
+def _markdown(data: dict, settings_section: str) -> str:
+    nominal = data["nominal_finger_torque"]
+    methods = list(data["rows"][0]["predicted"])
+    header = ["pose", "load [m g]", "PyBullet least torque [N m]"] + [f"{m} [N m]" for m in methods]
+    table = []
+    ratio_table = []
+    for row, ratios in zip(data["rows"], data["ratios"], strict=True):
+        load = ", ".join(f"{v:g}" for v in row["load"])
+        table.append(
+            [row["pose"], load, _bracket_text(row["physical"], nominal)]
+            + [_bracket_text(row["predicted"][m], nominal) for m in methods]
+        )
+        ratio_table.append(
+            [row["pose"], load]
+            + [
+                "-"
+                if ratios[m]["value"] is None
+                else f"{ratios[m]['value']:.2f} ({ratios[m]['low']:.2f}-{ratios[m]['high']:.2f})"
+                for m in methods
+            ]
+        )
+    posture_lines = []
+    for number, pose in enumerate(data["poses"]):
+        posture = pose["posture"]
+        grasps = ", ".join(f"{k} {v:.3f} m" for k, v in posture["grasp_heights"].items())
+        yaws = ", ".join(f"{k} {v:.0f} deg" for k, v in posture["palm_yaws"].items())
+        posture_lines.append(
+            f"- pose {number}: torso {posture['torso_distance']:.3f} m from the ladder, grasp "
+            f"heights {grasps}, feet {posture['foot_spacing']:.3f} m apart, palm yaw {yaws}."
+        )
     return "\n".join(
         [
-            "# Four-point ladder stance (paper section V, Tables III and IV)",
+            "# Four-point ladder stance: least finger torque, PyBullet against the estimators",
             "",
-            f"Stance {data['stance']}; torso {fmt(posture['torso_distance'])} m behind the ladder, "
-            f"grasp heights {grasps}, feet {fmt(posture['foot_spacing'])} m apart, "
-            f"palm yaw {yaws}.",
+            "(Paper section V, Tables III and IV.) Per pose and pelvis load, the least finger "
+            "joint torque at which PyBullet holds the pose, against the least torque at which "
+            "each estimator predicts support (strength ratio 1, finger caps scaled with the "
+            f"torque as in Eq 7). The robot file's torque is {nominal:g} N m. The paper's hull "
+            "needed its finger limits scaled 6-9x (predicted / physical of 6-9).",
             "",
-            (
-                f"{len(data['candidates_rejected'])} better-ranked IK candidate(s) fell under the "
-                "load even at the robot file's torque and were skipped. "
-                if data["candidates_rejected"]
-                else ""
-            )
-            + "Under gravity alone, at 2 % of the finger torque, PyBullet says: "
-            f"{data['unloaded_at_2_percent']['reason']}. "
-            f"With a load of {data['load']} m g on the pelvis (x backwards, z up), "
-            f"PyBullet holds the pose with {data['least_finger_torque']:.3f} N m per finger joint"
-            + (
-                ""
-                if slips is None
-                else f" and loses it at {slips:.3f} N m ({100 * data['margin']:.0f} % less)"
-            )
-            + f" (the robot file's torque: {data['nominal_finger_torque']} N m). All limits below "
-            "use the holding torque, so the robot barely holds, as in the paper.",
+            *posture_lines,
             "",
-            "## Strength ratio at the physical limits",
+            *_findings(data, methods),
             "",
-            markdown_table(["contacts from", "lp", "minkowski", "hull", "cone"], ratio_rows),
+            "## Least finger torque",
             "",
-            "A faithful force-limited estimator gives about 1 here; the paper's hull needs its "
-            "limits scaled by its ratio before it predicts support.",
+            markdown_table(header, table),
             "",
-            "## Table IV: scaling the limits for the hull",
+            "## predicted / physical (range from the brackets)",
             "",
-            markdown_table(["foot scale", "finger scale", "paper (hull)", "hull", "lp"], iv_rows),
+            markdown_table(["pose", "load [m g]"] + methods, ratio_table),
             "",
-            _hull_sentence(data["hull_first_finger_scale"]),
+            "`lp (engine contacts)` is `lp` on the contact points PyBullet reports after the "
+            "pinned settling, instead of the scene's nominal contacts.",
             "",
+            "## Where the fingers matter: lp's least finger torque [N m] over a load grid "
+            "(pose 0; rows x, columns z, in m g)",
+            "",
+            _grid_table(data),
+            "",
+            settings_section,
         ]
     )
 
 
-def _hull_sentence(scale: float | None) -> str:
-    """What the hull needed, against the paper's 6-9."""
-    if scale is None:
-        return (
-            "Even with finger limits scaled by 10 (feet unscaled) the hull does not "
-            "predict support (the paper: 6-9, with feet scaled too)."
+def _grid_table(data: dict) -> str:
+    nominal = data["nominal_finger_torque"]
+    xs = sorted({g["x"] for g in data["lp_grid"]})
+    zs = sorted({g["z"] for g in data["lp_grid"]})
+    cells = {(g["x"], g["z"]): g["lp"] for g in data["lp_grid"]}
+
+    def cell(bracket):
+        middle = _middle(bracket)
+        return "none in range" if middle is None else f"{middle * nominal:.3g}"
+
+    rows = [[f"x = {x:g}"] + [cell(cells[(x, z)]) for z in zs] for x in xs]
+    return markdown_table(["load"] + [f"z = {z:g}" for z in zs], rows)
+
+
+def _findings(data: dict, methods: list[str]) -> list[str]:
+    """Sentences computed from the rows."""
+    lines = []
+    rows = data["rows"]
+    no_grip = [r for r in rows if r["physical"]["high"] == 0.0]
+    if no_grip:
+        loads = sorted({tuple(r["load"]) for r in no_grip})
+        lines.append(
+            f"- PyBullet holds {len(no_grip)} of {len(rows)} (pose, load) pairs with limp "
+            f"fingers (0 N m), at loads {', '.join(str(list(v)) for v in loads)} m g."
         )
-    if scale <= 1.0 + 1e-3:
-        return (
-            "The hull predicts support already at the physical limits: here a palm "
-            "contact alone can apply the pull, so its linear combination does not bind "
-            "(the paper's hull needed its finger limits scaled by 6-9)."
+    broken = [r for r in rows if not r["monotone"]]
+    lines.append(
+        f"- Holding was monotone in the torque in {len(rows) - len(broken)} of {len(rows)} "
+        "pairs (checked at the robot file's torque and the range's top)"
+        + (
+            "; not in: "
+            + ", ".join(f"pose {r['pose']} load {r['load']}" for r in broken)
+            + " (their brackets are the bisection's, not a clean threshold)."
+            if broken
+            else "."
         )
-    return (
-        f"With feet unscaled, the hull first predicts support at a finger scale of "
-        f"{scale:.3f} (the paper: 6-9, with feet scaled too)."
     )
+    unheld = [r for r in rows if r["physical"]["high"] is None]
+    if unheld:
+        lines.append(
+            f"- {len(unheld)} pair(s) do not hold even at the search range's top "
+            f"({data['config']['torque_range'][1]:g} x the robot file's torque)."
+        )
+    for method in methods:
+        values = [r[method]["value"] for r in data["ratios"] if r[method]["value"] is not None]
+        zero_pred = sum(1 for r in rows if r["predicted"][method]["high"] == 0.0)
+        both_zero = sum(
+            1
+            for r in rows
+            if r["predicted"][method]["high"] == 0.0 and r["physical"]["high"] == 0.0
+        )
+        needs_more = [
+            _middle(r["predicted"][method]) * data["nominal_finger_torque"]
+            for r in rows
+            if r["physical"]["high"] == 0.0 and _middle(r["predicted"][method]) not in (None, 0.0)
+        ]
+        never = sum(
+            1
+            for r in rows
+            if r["predicted"][method]["high"] is None and r["physical"]["high"] is not None
+        )
+        refused = sum(
+            1
+            for r in rows
+            if isinstance(r["predicted"][method]["high"], float)
+            and math.isnan(r["predicted"][method]["high"])
+        )
+        parts = []
+        if values:
+            parts.append(
+                f"predicted / physical {min(values):.2f}-{max(values):.2f} "
+                f"(median {float(np.median(values)):.2f}) over {len(values)} pair(s) with both "
+                "thresholds above 0"
+            )
+        if zero_pred:
+            parts.append(
+                f"predicts support with no grip in {zero_pred} pair(s), {both_zero} of them "
+                "where PyBullet also holds with limp fingers"
+            )
+        if needs_more:
+            parts.append(
+                f"asks for {min(needs_more):.3g}-{max(needs_more):.3g} N m in "
+                f"{len(needs_more)} pair(s) PyBullet holds with limp fingers"
+            )
+        if never:
+            parts.append(f"never predicts support (within its range) in {never} pair(s) that hold")
+        if refused:
+            parts.append(f"refused {refused} pair(s)")
+        if parts:
+            lines.append(f"- `{method}`: " + "; ".join(parts) + ".")
+    return lines
