@@ -1,0 +1,363 @@
+"""Replaying plans in PyBullet (sim.replay, rung replay).
+
+Fast tests check the plan-against-scene refusals, bad input and the replay's timeline (finger
+pauses) on small synthetic plans. Slow tests replay the hand-built FIXTURE plan of
+``sim.replay_fixture`` (one foot move from IK stances; not a planner's output) and, when the
+climb planner runs, a one-move plan of ``planner``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+
+from planner import Plan, PlanHold, PlanMove, PlanStance, Segment, Waypoint, save_plan
+from scenes import GRAVITY, Scene, Stance
+from scenes.validation import to_table
+from sim.limits import scale_limits
+from sim.replay import (
+    ReplayInputError,
+    ReplaySettings,
+    check_plan_scene,
+    predicted_ratios,
+    replay,
+)
+from sim.replay import _Timeline as Timeline
+from sim.settings import SimSettings
+from stability import evaluate
+
+FEET = PlanStance({"left_foot": PlanHold(), "right_foot": PlanHold()})
+
+
+def _waypoint(scene: Scene, q: np.ndarray, t: float, stance: Stance) -> Waypoint:
+    contacts = scene.contacts(q, stance) if stance.items() else []
+    com = scene.center_of_mass(q)
+    ratio = math.inf
+    if contacts:
+        ratio = evaluate(contacts, com, scene.robot.mass,
+                         effector_limits=scene.effector_limits(stance),
+                         gravity=(0.0, 0.0, -GRAVITY)).strength_ratio
+    return Waypoint(t=t, q=q, com=com, strength_ratio=ratio, clearance=0.05,
+                    contacts=tuple(contacts))
+
+
+@pytest.fixture(scope="module")
+def standing_plan(caged_scene) -> Plan:
+    """A synthetic one-segment plan: a shift while standing on the ground (no physics)."""
+    scene = caged_scene
+    q = scene.standing_configuration()
+    stance = scene.parse_stance("left_foot=ground,right_foot=ground")
+    waypoints = (_waypoint(scene, q, 0.0, stance), _waypoint(scene, q, 0.5, stance))
+    segment = Segment(kind="shift", moving_limb=None, stance=0, support=FEET,
+                      whitelist=PlanStance({}), effector_limits=scene.effector_limits(stance),
+                      waypoints=waypoints)
+    return Plan(scene="ladder_caged", overrides=(), parameters=to_table(scene.config),
+                mass=scene.robot.mass, joint_names=scene.robot.joint_names, stances=(FEET,),
+                segments=(segment,))
+
+
+def _edited(plan: Plan, edit) -> Plan:
+    data = copy.deepcopy(plan.to_dict())
+    edit(data)
+    return Plan.from_dict(data)
+
+
+# -- the plan against the scene (fast) -------------------------------------------------------
+
+
+def test_own_scene_is_accepted(caged_scene, standing_plan):
+    check_plan_scene(caged_scene, standing_plan)
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "words"),
+    [
+        (lambda d: d["scene"]["parameters"]["ladder"].update(rung_spacing=0.33),
+         "scene.parameters.ladder.rung_spacing", "the scene's 0.3"),
+        (lambda d: d["scene"]["parameters"]["friction"].update(rungs=0.2),
+         "scene.parameters.friction.rungs", "another world"),
+        (lambda d: d.update(mass=60.0), "mass", "mass"),
+        (lambda d: d["joint_names"].__setitem__(0, "left_hip_twist"), "joint_names",
+         "left_hip_twist"),
+        (lambda d: d["stances"][0]["holds"].update(left_hand={"rung": 40}),
+         "stances[0].holds.left_hand.rung", "1..12"),
+        (lambda d: d.update(segments=[]), "segments", "at least one segment"),
+    ],
+)
+def test_another_world_is_refused(caged_scene, standing_plan, edit, field, words):
+    plan = _edited(standing_plan, edit)
+    with pytest.raises(ReplayInputError) as info:
+        replay(caged_scene, plan)  # refused before PyBullet connects
+    assert info.value.field == field
+    assert words in str(info.value)
+
+
+def test_a_plan_for_another_scene_is_refused_in_that_scene(open_scene, standing_plan):
+    with pytest.raises(ReplayInputError, match=r"scene\.parameters"):
+        check_plan_scene(open_scene, standing_plan)
+
+
+@pytest.mark.parametrize("torque", [0.0, -1.0, math.nan, True, "1.5"])
+def test_bad_finger_torque(caged_scene, standing_plan, torque):
+    with pytest.raises(ReplayInputError, match="finger_torque"):
+        replay(caged_scene, standing_plan, finger_torque=torque)
+
+
+def test_bad_settings():
+    with pytest.raises(ReplayInputError, match="finger_time"):
+        ReplaySettings(finger_time=-0.1)
+    with pytest.raises(ReplayInputError, match="joint_error_limit"):
+        ReplaySettings(joint_error_limit=0.0)
+    with pytest.raises(ReplayInputError, match="physics"):
+        ReplaySettings(physics={"time_step": 0.001})
+    names = [row[0] for row in ReplaySettings().describe()]
+    for name in ("joint_error_limit", "slip_distance", "lost_after", "drift_limit",
+                 "finger_time", "time_step"):
+        assert name in names
+
+
+def test_predictions_recompute_the_plan_file(standing_plan):
+    """The plan's own ratios, recomputed from its contacts at grip 1, and a grip cut that
+    cannot matter to feet on the ground."""
+    stored = [[w.strength_ratio for w in s.waypoints] for s in standing_plan.segments]
+    np.testing.assert_allclose(predicted_ratios(standing_plan, 1.0), stored, rtol=1e-6)
+    np.testing.assert_allclose(predicted_ratios(standing_plan, 0.01), stored, rtol=1e-6)
+
+
+# -- the timeline: finger pauses (fast) ------------------------------------------------------
+
+
+def _hand_move_plan(scene: Scene, *, then_foot: bool) -> Plan:
+    """Synthetic left-hand move 4 -> 5 (one configuration everywhere: the timeline does not
+    look at geometry), optionally followed by a right-foot lift that the hand supports."""
+    q = scene.standing_configuration()
+    start = PlanStance({"left_hand": PlanHold(4), "right_hand": PlanHold(4),
+                        "left_foot": PlanHold(), "right_foot": PlanHold()})
+    support = PlanStance({**start.holds, "left_hand": None})
+    end = PlanStance({**start.holds, "left_hand": PlanHold(5)})
+    limits = {"left_foot": 1000.0}
+    segments, t = [], 0.0
+    grasp = q.copy()
+    grasp[scene.robot.joint_q_index("left_finger1_proximal_joint")] = 1.1
+    for kind, hold in (("lift", 4), ("swing", None), ("place", 5)):
+        points = (Waypoint(t=t, q=q, com=[0, 0, 1], strength_ratio=0.5, clearance=0.01),
+                  Waypoint(t=t + 1.0, q=grasp if (kind == "place" and not then_foot) else q,
+                           com=[0, 0, 1], strength_ratio=0.5, clearance=0.01))
+        segments.append(Segment(kind=kind, moving_limb="left_hand", stance=0, support=support,
+                                whitelist=PlanStance({"left_hand": None if hold is None
+                                                      else PlanHold(hold)}),
+                                effector_limits=limits, waypoints=points))
+        t += 1.0
+    stances = [start, end]
+    if then_foot:
+        foot_support = PlanStance({**end.holds, "right_foot": None})
+        points = (Waypoint(t=t, q=grasp, com=[0, 0, 1], strength_ratio=0.5, clearance=0.01),
+                  Waypoint(t=t + 1.0, q=q, com=[0, 0, 1], strength_ratio=0.5, clearance=0.01))
+        segments.append(Segment(kind="lift", moving_limb="right_foot", stance=1,
+                                support=foot_support,
+                                whitelist=PlanStance({"right_foot": PlanHold()}),
+                                effector_limits=limits, waypoints=points))
+    moves = (PlanMove(limb="left_hand", from_stance=0, to_stance=1, segments=(0, 2),
+                      planning_time=0.0),)
+    if then_foot:
+        moves += (PlanMove(limb="right_foot", from_stance=1, to_stance=None, segments=(3, 3),
+                           planning_time=0.0),)
+    return Plan(scene="ladder_caged", overrides=(), parameters=to_table(scene.config),
+                mass=scene.robot.mass, joint_names=scene.robot.joint_names,
+                stances=tuple(stances), segments=tuple(segments), moves=moves)
+
+
+@pytest.mark.parametrize("then_foot", [False, True])
+def test_fingers_open_before_a_hand_leaves_and_close_when_it_arrives(caged_scene, then_foot):
+    scene = caged_scene
+    plan = _hand_move_plan(scene, then_foot=then_foot)
+    settings = ReplaySettings(settle_time=0.2, finger_time=0.3, final_hold=0.5)
+    timeline = Timeline(scene, plan, settings)
+    names = [(p.name, p.segment) for p in timeline.phases]
+    expected = [("settle", 0), ("open", 0), ("track", 0), ("track", 1), ("track", 2),
+                ("close", 2)]
+    expected += [("track", 3), ("final", 3)] if then_foot else [("final", 2)]
+    assert names == expected
+    phases = dict(((p.name, p.segment), p) for p in timeline.phases)
+    assert phases[("settle", 0)].hands["left_hand"] == "hold"
+    assert phases[("open", 0)].hands["left_hand"] == "open"
+    assert phases[("track", 1)].hands["left_hand"] == "open"
+    assert phases[("track", 1)].support == {"right_hand": "rung_4", "left_foot": "ground",
+                                             "right_foot": "ground"}
+    close = phases[("close", 2)]
+    assert close.hands["left_hand"] == "hold"
+    assert close.end - close.start == pytest.approx(0.3)
+    # the plan's clock is shifted by the pauses before each moment: settle + open
+    assert phases[("track", 0)].start == pytest.approx(0.5)
+    assert phases[("track", 2)].end == pytest.approx(3.0 + 0.5)
+    assert timeline.duration == pytest.approx(plan.duration + 0.2 + 0.3 + 0.3 + 0.5)
+    # the hand closes around the plan's grasp: the first later waypoint it holds with
+    index = scene.robot.joint_q_index("left_finger1_proximal_joint")
+    assert timeline.grasp("left_hand", close.start)[index] == pytest.approx(1.1)
+    assert timeline.grasp("left_hand", 0.0)[index] == pytest.approx(0.0)
+    final = timeline.phases[-1]
+    assert final.support["left_hand"] == "rung_5"
+    # interpolation: half-way through the lift's clock, the plan time is half-way too
+    _, _, plan_t = timeline.sample(phases[("track", 0)].start + 0.5)
+    assert plan_t == pytest.approx(0.5)
+
+
+# -- the command line (fast: refused before any physics) --------------------------------------
+
+
+def _cli(argv, capsys):
+    from rung.cli import main
+
+    status = main(argv)
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_cli_refuses_a_plan_edited_to_be_invalid(tmp_path, standing_plan, capsys):
+    data = standing_plan.to_dict()
+    data["segments"][0]["waypoints"][1]["q"] = data["segments"][0]["waypoints"][1]["q"][:-1]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(data))
+    status, _, err = _cli(["replay", str(path)], capsys)
+    assert status == 2
+    assert "segments[0].waypoints[1].q" in err
+    assert "Traceback" not in err
+
+
+def test_cli_refuses_a_plan_from_another_world(tmp_path, standing_plan, capsys):
+    path = save_plan(standing_plan, tmp_path / "plan.json")
+    status, _, err = _cli(["replay", str(path), "--scene", "ladder_caged",
+                           "--set", "ladder.rung_spacing=0.33"], capsys)
+    assert status == 2
+    assert "scene.parameters.ladder.rung_spacing" in err
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        (["--video", "out.gif"], "--video"),
+        (["--set", "ladder.rung_spacing=0.33"], "--set needs --scene"),
+    ],
+)
+def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):
+    path = save_plan(standing_plan, tmp_path / "plan.json")
+    status, _, err = _cli(["replay", str(path), *extra], capsys)
+    assert status == 2
+    assert words in err
+
+
+def test_cli_missing_plan(tmp_path, capsys):
+    status, _, err = _cli(["replay", str(tmp_path / "none.json")], capsys)
+    assert status == 2
+    assert "none.json" in err
+
+
+# -- physics (slow) ----------------------------------------------------------------------------
+
+#: The fixture's finger torque cut: a tenth of the robot file's 1.5 N m.
+CUT_TORQUE = 0.15
+#: Solver iterations for the wet-rung plan: at the default 100, Bullet's contacts creep near
+#: the friction limit (the fixture's wet-rung plan slipped at 1.16 s at nominal torque, lp
+#: 0.46-0.50); at 400 the same plan completes (left hand 4.5 mm from its place at most).
+WET_ITERATIONS = 400
+
+
+@pytest.fixture(scope="module")
+def foot_move():
+    """FIXTURE plan (hand-built, not planned): left foot rung 1 -> 2, hands on rung 5."""
+    from sim.replay_fixture import foot_move_plan
+
+    return foot_move_plan()
+
+
+@pytest.fixture(scope="module")
+def wet_foot_move():
+    """The same FIXTURE move on wet rungs (friction.rungs = 0.25), where the grip matters."""
+    from sim.replay_fixture import foot_move_plan
+
+    return foot_move_plan(overrides=("friction.rungs=0.25",))
+
+
+def _independent_move_ratio(plan: Plan, move: int, grip: float) -> float:
+    """Largest lp ratio of a move's waypoints, from the plan's contacts with the finger
+    effectors' caps scaled by ``grip``, by stability.evaluate directly."""
+    first, last = plan.moves[move].segments
+    worst = 0.0
+    for segment in plan.segments[first:last + 1]:
+        for waypoint in segment.waypoints:
+            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
+                                            finger=grip)
+            worst = max(worst, evaluate(contacts, waypoint.com, plan.mass, method="lp",
+                                        effector_limits=limits,
+                                        gravity=(0.0, 0.0, -GRAVITY)).strength_ratio)
+    return worst
+
+
+@pytest.mark.slow
+def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
+    import imageio.v2 as imageio
+
+    path = save_plan(foot_move, tmp_path / "plan.json")
+    plot, video = tmp_path / "out" / "replay.png", tmp_path / "out" / "replay.mp4"
+    status, out, _ = _cli(["replay", str(path), "--json", "--plot", str(plot),
+                           "--video", str(video)], capsys)
+    result = json.loads(out)
+    assert status == 0, result["reason"]
+    assert result["completed"] and result["failure"] is None
+    assert [s["status"] for s in result["segments"]] == ["completed"] * 3
+    assert result["moves"][0]["status"] == "completed"
+    # the engine runs at the scene's friction (the product of both bodies' coefficients)
+    assert result["friction"] == {"ground": 0.4, "rungs": 0.4}
+    for segment, stored in zip(result["segments"], foot_move.segments, strict=True):
+        planned = max(w.strength_ratio for w in stored.waypoints)
+        assert segment["predicted_ratio"] == pytest.approx(planned)
+        assert segment["predicted_ratio_at_torque"] == pytest.approx(planned, rel=1e-6)
+        assert 0 < segment["measured_ratio"] < 1
+        assert segment["max_base_error"] < 0.05
+    samples = result["samples"]
+    assert samples[-1]["time"] >= foot_move.duration
+    assert samples[-1]["touching"]["left_foot"] == ["rung_2"]
+    assert plot.stat().st_size > 0
+    frames = sum(1 for _ in imageio.get_reader(str(video)))
+    assert frames >= 25 * foot_move.duration
+
+
+@pytest.mark.slow
+def test_cut_grip_that_lp_does_not_need_still_completes(foot_move):
+    """On the default ladder (mu 0.4) the palms and feet hold this move without the
+    fingers: lp at a tenth of the finger torque stays below 1, and so does physics."""
+    grip = CUT_TORQUE / 1.5
+    assert _independent_move_ratio(foot_move, 0, grip) < 1.0
+    result = replay(None, foot_move, finger_torque=CUT_TORQUE)
+    assert result.completed, result.reason
+    assert result.grip == pytest.approx(grip)
+
+
+@pytest.mark.slow
+def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
+    """On wet rungs the same move needs its grip: at a tenth of the finger torque lp gives
+    the move a ratio above 1, and the replay fails inside that move, naming the limb; at the
+    nominal torque it completes."""
+    plan = wet_foot_move
+    settings = ReplaySettings(physics=SimSettings(solver_iterations=WET_ITERATIONS))
+    grip = CUT_TORQUE / 1.5
+    assert _independent_move_ratio(plan, 0, 1.0) < 1.0
+    assert _independent_move_ratio(plan, 0, grip) > 1.0
+    cut = replay(None, plan, settings=settings, finger_torque=CUT_TORQUE)
+    assert not cut.completed
+    failure = cut.failure
+    assert failure.move == 0
+    assert failure.kind in ("slipped", "lost_hold", "fell")
+    supporting = {"left_hand", "right_hand", "right_foot"}
+    assert failure.limb in supporting or failure.kind == "fell"
+    assert cut.moves[0].status == "failed"
+    assert cut.moves[0].predicted_ratio_at_torque > 1.0
+    assert cut.moves[0].predicted_ratio_at_torque == pytest.approx(
+        _independent_move_ratio(plan, 0, grip), rel=1e-6)
+    assert f"move {failure.move}" in cut.reason
+    nominal = replay(None, plan, settings=settings)
+    assert nominal.completed, nominal.reason
