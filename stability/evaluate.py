@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 
@@ -74,10 +75,13 @@ def evaluate(
         angular_momentum_rate=angular_momentum_rate,
         external_wrench=external_wrench,
     )
-    start = time.perf_counter()
-    # The load scale of the lp and cone rows: the weight, or the whole force when larger.
-    load = max(float(np.linalg.norm(wrench[:3])), mass * float(np.linalg.norm(gravity)))
+    # The load scale of the lp and cone rows: the weight, or the whole force when larger
+    # (inputs are validated by now).
+    force = wrench[:3]
+    weight = float(mass) * math.sqrt(sum(float(g) ** 2 for g in gravity))
+    load = max(math.sqrt(float(force @ force)), weight)
     options = {"max_vertices": max_vertices, "load": load if load > 0.0 else None}
+    start = time.perf_counter()
     support = chosen.solve(contact_set, wrench, options)
     elapsed = time.perf_counter() - start
     return verdict_of(support, chosen.name, contact_set, wrench, elapsed)
