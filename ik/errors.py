@@ -3,16 +3,17 @@
 
 from __future__ import annotations
 
-from rung.errors import RungError
+from stability.errors import InputError
 
 
-class IKError(RungError):
+class IKError(Exception):
     """Base class of the errors ``ik`` raises."""
 
 
-class IKInputError(IKError):
+class IKInputError(IKError, InputError):
     """An option, seed or stance given to the IK is invalid; the message names it."""
 
 
 class IKSolverError(IKError):
-    """placo failed (e.g. an infeasible QP); the message names the stance and the step."""
+    """placo failed (e.g. an infeasible QP); the message names the stance and the step.
+    An internal failure, not bad input."""

@@ -2,11 +2,11 @@
 
 The distribution ships the top-level packages ``stability`` (the contact wrench space
 estimator, usable alone), ``scenes``, ``ik``, ``planner``, ``sim`` and ``web``; this package
-holds what they share: the error base class and the ``rung`` command line.
+holds the ``rung`` command line (``rung.cli``) and its benchmark scripts (``rung.bench``).
+Nothing below it imports it: each layer's errors live in that layer, and bad input of any
+layer is a :class:`stability.InputError`.
 """
 
-from rung.errors import RungError
-
-__all__ = ["RungError", "__version__"]
+__all__ = ["__version__"]
 
 __version__ = "0.1.0"

@@ -13,7 +13,6 @@ and link poses built here. Start with :meth:`Scene.load`::
     checker.is_collision_free(q, margin=0.005)
 """
 
-from scenes.cli_args import add_scene_arguments, load_scene_from_args
 from scenes.collision import Collision, CollisionChecker, PreparedChecker
 from scenes.config import (
     CageConfig,
@@ -103,14 +102,12 @@ __all__ = [
     "WallConfig",
     "World",
     "WorldObject",
-    "add_scene_arguments",
     "build_world",
     "cylinders_to_capsules",
     "finger_effector",
     "humanoid_urdf",
     "load_robot_description",
     "load_scene_config",
-    "load_scene_from_args",
     "parse_override",
     "preset_names",
 ]

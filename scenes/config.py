@@ -7,23 +7,44 @@ the rungs) and the wall behind the ladder (x above). Rungs are numbered from 1 (
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from scenes.errors import SceneConfigError
 from scenes.validation import finite, from_table, read_toml, require
+from stability.validation import MAX_FRICTION
 
 #: Preset name -> shipped scene file.
 PRESETS_DIR = Path(__file__).parent / "presets"
 DEFAULT_PRESET = "ladder_caged"
 
 
-def _positive(key: str, value: float, unit: str = "m") -> None:
-    require(finite(value) and value > 0, key, value, f"a number > 0 [{unit}]")
+def _within(key: str, value, low: float, high: float, unit: str, why: str, *, open_low=True):
+    """Require ``low < value <= high`` (``low <= value`` unless ``open_low``) [``unit``];
+    ``why`` says where the bound comes from (printed with a bad value)."""
+    inside = finite(value) and (low < value if open_low else low <= value) and value <= high
+    bracket = "(" if open_low else "["
+    require(inside, key, value, f"a number in {bracket}{low:g}, {high:g}] [{unit}]: {why}")
 
 
-def _non_negative(key: str, value: float, unit: str = "m") -> None:
-    require(finite(value) and value >= 0, key, value, f"a number >= 0 [{unit}]")
+def _count(key: str, value: int, low: int, high: int, why: str) -> None:
+    require(low <= value <= high, key, value, f"an integer in [{low}, {high}]: {why}")
+
+
+#: The size bounds below bound every scene by what a ladder can be, so no value makes a scene
+#: that is absurd or slow to build. Fixed-ladder rules (US fixed-ladder rules; ISO 14122-4):
+#: rungs 0.25-0.36 m apart (ISO pitch 0.225-0.30 m), clear width >= 0.41 m (ISO 0.40-0.60 m),
+#: rungs >= 19 mm thick; cage 0.686-0.762 m from the rung axes to its back, >= 0.686 m wide,
+#: hoops <= 1.22 m apart, starting 2.1-2.4 m above the access level.
+STANDARD = "fixed-ladder rules"
+#: Tallest ladder [m along the rails]: a fixed ladder's flight without a landing is at most
+#: about 15 m (cages) and the longest in use about 30 m.
+MAX_LADDER_LENGTH = 30.0
+#: Most ladder and cage parts (rungs, rails, hoop segments and straps, bars): a 30 m caged
+#: ladder at standard spacings has about 550, and checking every cage part against every
+#: rung takes seconds at 1000 (18 s at 1600).
+MAX_LADDER_PARTS = 1000
 
 
 @dataclass(frozen=True)
@@ -37,8 +58,8 @@ class RobotConfig:
 
     def __post_init__(self) -> None:
         require(bool(self.file), "file", self.file, "a robot name or robot file path")
-        require(all(finite(v) for v in self.start_xy), "start_xy", list(self.start_xy),
-                "two finite numbers [m]")
+        require(all(finite(v) and abs(v) <= 100.0 for v in self.start_xy), "start_xy",
+                list(self.start_xy), "two numbers within +-100 [m] (on the ground slab)")
         require(finite(self.start_yaw), "start_yaw", self.start_yaw, "a finite angle [deg]")
 
 
@@ -51,8 +72,8 @@ class GroundConfig:
     thickness: float = 0.1
 
     def __post_init__(self) -> None:
-        _positive("size", self.size)
-        _positive("thickness", self.thickness)
+        _within("size", self.size, 0.0, 100.0, "m", "a slab for a robot and a ladder")
+        _within("thickness", self.thickness, 0.0, 10.0, "m", "a slab, not a tower")
 
 
 @dataclass(frozen=True)
@@ -85,33 +106,41 @@ class LadderConfig:
     incline: float = 0.0
 
     def __post_init__(self) -> None:
-        _positive("distance", self.distance)
-        require(self.rung_count >= 1, "rung_count", self.rung_count, "an integer >= 1")
-        _positive("rung_spacing", self.rung_spacing)
-        _positive("first_rung_height", self.first_rung_height)
-        _positive("rung_diameter", self.rung_diameter)
-        require(
-            self.rung_diameter < self.rung_spacing,
-            "rung_diameter",
-            self.rung_diameter,
-            f"less than ladder.rung_spacing ({self.rung_spacing} m) so rungs do not overlap",
-        )
+        _within("distance", self.distance, 0.0, 5.0, "m", "the robot starts near the ladder")
+        _count("rung_count", self.rung_count, 1, 100,
+               f"a ladder at most {MAX_LADDER_LENGTH:g} m long")
+        _within("rung_spacing", self.rung_spacing, 0.15, 0.6, "m",
+                f"{STANDARD} space rungs 0.225-0.36 m apart")
+        _within("first_rung_height", self.first_rung_height, 0.0, 1.0, "m",
+                f"{STANDARD} put rung 1 about one rung spacing above the ground")
+        _within("rung_diameter", self.rung_diameter, 0.01, 0.1, "m",
+                f"{STANDARD} ask >= 19 mm; hands grasp rungs of 19-50 mm")
         require(
             self.first_rung_height > 0.5 * self.rung_diameter,
             "first_rung_height",
             self.first_rung_height,
             f"more than half ladder.rung_diameter ({0.5 * self.rung_diameter} m), above ground",
         )
-        _positive("width", self.width)
-        _positive("rail_width", self.rail_width)
-        _positive("rail_depth", self.rail_depth)
+        _within("width", self.width, 0.3, 1.2, "m",
+                f"{STANDARD} ask a clear width of 0.40-0.60 m")
+        _within("rail_width", self.rail_width, 0.0, 0.2, "m", "a rail, not a wall")
+        _within("rail_depth", self.rail_depth, 0.0, 0.3, "m", "a rail, not a wall")
         require(
             self.rail_depth >= self.rung_diameter,
             "rail_depth",
             self.rail_depth,
             f"at least ladder.rung_diameter ({self.rung_diameter} m) so rungs end in the rails",
         )
-        _non_negative("rail_extension", self.rail_extension)
+        _within("rail_extension", self.rail_extension, 0.0, 3.0, "m",
+                f"{STANDARD} extend rails about 1.07 m above the landing", open_low=False)
+        require(
+            self.rail_length <= MAX_LADDER_LENGTH,
+            "rung_count",
+            self.rung_count,
+            f"a ladder at most {MAX_LADDER_LENGTH:g} m long along its rails (these rungs make "
+            f"it {self.rail_length:.2f} m with ladder.first_rung_height and "
+            f"ladder.rail_extension)",
+        )
         require(finite(self.incline) and 0.0 <= self.incline < 75.0, "incline", self.incline,
                 "an angle in [0, 75) [deg] from vertical")
 
@@ -152,13 +181,18 @@ class CageConfig:
     hoop_segments: int = 12
 
     def __post_init__(self) -> None:
-        _positive("start_height", self.start_height)
-        _positive("clearance", self.clearance)
-        _positive("width", self.width)
-        _positive("hoop_spacing", self.hoop_spacing)
-        require(self.bar_count >= 2, "bar_count", self.bar_count, "an integer >= 2")
-        _positive("bar_size", self.bar_size)
-        require(self.hoop_segments >= 2, "hoop_segments", self.hoop_segments, "an integer >= 2")
+        _within("start_height", self.start_height, 0.0, 10.0, "m",
+                f"{STANDARD} start the cage 2.1-2.4 m above the access level")
+        _within("clearance", self.clearance, 0.3, 1.5, "m",
+                f"{STANDARD} put the cage's back 0.686-0.762 m from the rung axes")
+        _within("width", self.width, 0.2, 1.5, "m", f"{STANDARD} ask >= 0.686 m")
+        _within("hoop_spacing", self.hoop_spacing, 0.2, 1.5, "m",
+                f"{STANDARD} space hoops at most 1.22 m apart")
+        _count("bar_count", self.bar_count, 2, 32,
+               f"{STANDARD} space bars at most 0.24 m apart, 5-7 on a cage")
+        _within("bar_size", self.bar_size, 0.0, 0.1, "m", "a bar, not a wall")
+        _count("hoop_segments", self.hoop_segments, 2, 64,
+               "12 straight segments already follow the half circle within 10 mm")
         require(
             self.clearance > 0.5 * self.width + self.bar_size,
             "clearance",
@@ -179,9 +213,10 @@ class WallConfig:
     width: float = 3.0
 
     def __post_init__(self) -> None:
-        _positive("clearance", self.clearance)
-        _positive("thickness", self.thickness)
-        _positive("width", self.width)
+        _within("clearance", self.clearance, 0.0, 3.0, "m",
+                "about 0.18 m behind the rungs on fixed ladders")
+        _within("thickness", self.thickness, 0.0, 2.0, "m", "a wall")
+        _within("width", self.width, 0.0, 20.0, "m", "a wall behind one ladder")
 
 
 @dataclass(frozen=True)
@@ -192,8 +227,9 @@ class FrictionConfig:
     ground: float = 0.4
 
     def __post_init__(self) -> None:
-        _non_negative("rungs", self.rungs, "-")
-        _non_negative("ground", self.ground, "-")
+        for key in ("rungs", "ground"):
+            _within(key, getattr(self, key), 0.0, MAX_FRICTION, "-",
+                    "dry friction coefficients stay below about 2", open_low=False)
 
 
 @dataclass(frozen=True)
@@ -213,10 +249,12 @@ class LimitsConfig:
     hand_max_force: float | None = None
 
     def __post_init__(self) -> None:
-        _positive("foot_weight_factor", self.foot_weight_factor, "-")
-        _positive("palm_weight_factor", self.palm_weight_factor, "-")
+        for key in ("foot_weight_factor", "palm_weight_factor"):
+            _within(key, getattr(self, key), 0.0, 1000.0, "-",
+                    "a cap of 1000 robot weights is unlimited already")
         if self.hand_max_force is not None:
-            _positive("hand_max_force", self.hand_max_force, "N")
+            _within("hand_max_force", self.hand_max_force, 0.0, 1e9, "N",
+                    "1e9 N is unlimited for any robot")
 
 
 @dataclass(frozen=True)
@@ -227,7 +265,8 @@ class ContactsConfig:
     tolerance: float = 0.01
 
     def __post_init__(self) -> None:
-        _positive("tolerance", self.tolerance)
+        _within("tolerance", self.tolerance, 0.0, 0.1, "m",
+                "a gap wider than 10 cm is not a touch")
 
 
 @dataclass(frozen=True)
@@ -247,6 +286,19 @@ class SceneConfig:
 
     def __post_init__(self) -> None:
         ladder, cage = self.ladder, self.cage
+        if ladder.enabled:
+            parts = ladder.rung_count + 2
+            if cage.enabled:
+                span = ladder.rail_length - cage.start_height
+                hoops = max(0, math.floor(span / cage.hoop_spacing + 1e-9) + 1)
+                parts += hoops * (cage.hoop_segments + 2) + cage.bar_count
+            require(
+                parts <= MAX_LADDER_PARTS,
+                "cage.hoop_spacing" if cage.enabled else "ladder.rung_count",
+                cage.hoop_spacing if cage.enabled else ladder.rung_count,
+                f"a ladder and cage of at most {MAX_LADDER_PARTS} parts (these sizes make "
+                f"{parts}: fewer rungs, fewer hoop segments or hoops farther apart)",
+            )
         if ladder.enabled and cage.enabled:
             require(
                 cage.start_height < ladder.rail_length,

@@ -4,7 +4,8 @@ A config dataclass lists its fields with types (float, int, bool, str, tuples of
 config dataclasses, or ``X | None``) and checks value ranges in ``__post_init__`` through
 :func:`require`. :func:`from_table` rejects unknown keys and wrong types and re-raises range
 errors with the file and the full key path, so every message reads
-``<file>: <key.path> = <value>: expected <what>``.
+``<file>: <key.path> = <value>: expected <what>``: the wording of
+:func:`stability.validation.field_message`, which every layer shares.
 """
 
 from __future__ import annotations
@@ -16,31 +17,43 @@ import typing
 from pathlib import Path
 
 from scenes.errors import ScenesError
+from stability.errors import FieldError as _FieldError
+from stability.errors import InputError, field_message
+from stability.validation import require as _require
+
+__all__ = [
+    "FieldError",
+    "describe",
+    "field_message",
+    "finite",
+    "from_table",
+    "located",
+    "read_toml",
+    "require",
+    "to_table",
+]
 
 
-class FieldError(ScenesError, ValueError):
-    """A field value is out of range; raised in ``__post_init__``, located by :func:`from_table`."""
+class FieldError(ScenesError, _FieldError):
+    """A field value is out of range; raised in ``__post_init__``, located by :func:`from_table`.
 
-    def __init__(self, key: str, value, expected: str) -> None:
-        super().__init__(f"{key} = {value!r}: expected {expected}")
-        self.key = key
-        self.value = value
-        self.expected = expected
+    ``FieldError(key, value, expected)``; carries ``.field`` (``.key`` is an alias), ``.value``
+    and ``.expected``.
+    """
 
 
 def require(condition: bool, key: str, value, expected: str) -> None:
     """Raise :class:`FieldError` for ``key`` unless ``condition`` holds."""
-    if not condition:
-        raise FieldError(key, value, expected)
+    _require(condition, key, value, expected, error=FieldError)
 
 
 def finite(value: float) -> bool:
     return isinstance(value, (int, float)) and math.isfinite(value)
 
 
-def located(error_class: type[ScenesError], source: str, key: str, value, expected: str):
+def located(error_class: type[InputError], source: str, key: str, value, expected: str):
     """An error of ``error_class`` naming the source file, key path, value and expectation."""
-    return error_class(f"{source}: {key} = {value!r}: expected {expected}")
+    return error_class.for_field(key, value, expected, source=source)
 
 
 def describe(kind) -> str:
@@ -74,6 +87,8 @@ def _convert(kind, value, key: str, source: str, error_class):
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise wrong
+        if isinstance(value, int) and abs(value) > 1e300:
+            raise located(error_class, source, key, value, "a number within +-1e300")
         return float(value)
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -109,7 +124,7 @@ def _convert(kind, value, key: str, source: str, error_class):
     raise TypeError(f"unsupported config field type {kind!r} for {key}")
 
 
-def from_table(cls, table: dict, *, source: str, prefix: str = "", error_class=ScenesError):
+def from_table(cls, table: dict, *, source: str, prefix: str = "", error_class=FieldError):
     """Build the config dataclass ``cls`` from a TOML table, validating every key.
 
     Args:
@@ -117,7 +132,8 @@ def from_table(cls, table: dict, *, source: str, prefix: str = "", error_class=S
         table: The parsed TOML table.
         source: Name of the file (or "--set") for messages.
         prefix: Key path of ``table`` ("" for the top level).
-        error_class: The ScenesError subclass to raise.
+        error_class: The input error class to raise (a subclass of ScenesError and
+            stability.InputError).
     """
     hints = typing.get_type_hints(cls)
     names = [f.name for f in dataclasses.fields(cls)]
@@ -134,9 +150,11 @@ def from_table(cls, table: dict, *, source: str, prefix: str = "", error_class=S
     }
     try:
         return cls(**values)
-    except FieldError as error:
+    except InputError as error:
+        if error.field is None:
+            raise
         raise located(
-            error_class, source, f"{path}{error.key}", error.value, error.expected
+            error_class, source, f"{path}{error.field}", error.value, error.expected
         ) from error
 
 

@@ -25,9 +25,13 @@ def test_check_json_for_one_method(capsys):
 
 def test_check_all_reports_inapplicable_methods_without_failing(capsys):
     assert main(["check", EXAMPLE, "--json"]) == 0
-    verdicts = json.loads(capsys.readouterr().out)["verdicts"]
-    assert "common normal" in verdicts["zmp"]["error"]
+    printed = json.loads(capsys.readouterr().out)
+    verdicts = printed["verdicts"]
+    assert verdicts["zmp"]["status"] == "not applicable"
+    assert verdicts["zmp"]["stable"] is None
+    assert "common normal" in verdicts["zmp"]["reason"]
     assert verdicts["hull"]["stable"] is False  # the paper's estimator under-estimates
+    assert printed["decided_by"] == "lp" and printed["stable"] is True
 
 
 def test_bad_input_exits_2_with_the_field(tmp_path, capsys):
@@ -37,9 +41,20 @@ def test_bad_input_exits_2_with_the_field(tmp_path, capsys):
     assert "contacts[0] is missing normal" in capsys.readouterr().err
 
 
-def test_single_inapplicable_method_is_an_error(capsys):
-    assert main(["check", EXAMPLE, "--method", "zmp"]) == 2
-    assert "ZMP needs flat contacts" in capsys.readouterr().err
+def test_single_inapplicable_method_is_no_verdict_not_bad_input(capsys):
+    assert main(["check", EXAMPLE, "--method", "zmp"]) == 1
+    captured = capsys.readouterr()
+    assert "not applicable: ZMP needs flat contacts" in captured.out
+    assert "zmp: no verdict (exit status 1)" in captured.out
+    assert captured.err == ""
+
+
+def test_minkowski_over_budget_is_refused_not_bad_input(capsys):
+    # 10 contacts of 4 edges: the explicit sum exceeds its 5000-point budget
+    assert main(["check", EXAMPLE, "--method", "minkowski", "--json"]) == 1
+    verdict = json.loads(capsys.readouterr().out)["verdicts"]["minkowski"]
+    assert verdict["status"] == "refused" and verdict["stable"] is None
+    assert "use method='lp'" in verdict["reason"]
 
 
 def test_unknown_method_is_rejected_by_the_parser(capsys):
@@ -51,4 +66,6 @@ def test_unknown_method_is_rejected_by_the_parser(capsys):
 
 def test_unknown_benchmark_lists_the_valid_names(capsys):
     assert main(["bench", "nothing"]) == 2
-    assert "valid names: stability" in capsys.readouterr().err
+    assert capsys.readouterr().err == (
+        "rung bench: error: unknown benchmark 'nothing'; valid names: stability, scene, ik\n"
+    )

@@ -8,17 +8,17 @@ import json
 
 import pytest
 
+from rung.cli.scene_args import DEFAULT_SCENE, add_scene_arguments, load_scene_from_args
+from rung.cli.scene_args import preset_names as cli_preset_names
 from scenes import (
     Scene,
     SceneConfig,
     SceneConfigError,
-    add_scene_arguments,
     load_scene_config,
-    load_scene_from_args,
     parse_override,
     preset_names,
 )
-from scenes.config import PRESETS_DIR
+from scenes.config import DEFAULT_PRESET, PRESETS_DIR
 
 
 def test_presets_ship_and_default_is_caged():
@@ -74,16 +74,18 @@ def _scene_file(tmp_path, text: str):
         ("[ladder]\nrung_count = 6.5\n", r"ladder\.rung_count = 6\.5: expected an integer"),
         ("[cage]\nenabled = 1\n", r"cage\.enabled = 1: expected true or false"),
         ("[ladder]\nrung_spacing = -0.3\n",
-         r"ladder\.rung_spacing = -0\.3: expected a number > 0 \[m\]"),
-        ("[ladder]\nrung_diameter = 0.5\n",
-         r"ladder\.rung_diameter = 0\.5: expected less than ladder\.rung_spacing"),
+         r"ladder\.rung_spacing = -0\.3: expected a number in \(0\.15, 0\.6\] \[m\]: "
+         r"fixed-ladder rules space rungs 0\.225-0\.36 m apart$"),
+        ("[ladder]\nrung_diameter = 0.08\n",
+         r"ladder\.rail_depth = 0\.06: expected at least ladder\.rung_diameter \(0\.08 m\)"),
         ("[ladder]\nincline = 80.0\n", r"ladder\.incline = 80\.0: expected an angle in \[0, 75\)"),
-        ("[cage]\nclearance = 0.3\n",
-         r"cage\.clearance = 0\.3: expected more than half cage\.width.*behind the rungs"),
-        ("[cage]\nstart_height = 9.0\n", r"cage\.start_height = 9\.0: expected below the top"),
+        ("[cage]\nclearance = 0.35\n",
+         r"cage\.clearance = 0\.35: expected more than half cage\.width.*behind the rungs"),
+        ("[cage]\nstart_height = 4.6\n",
+         r"cage\.start_height = 4\.6: expected below the top of the rails \(4\.500 m along"),
         ("[ladder]\nenabled = false\n", r"cage\.enabled = True: expected false when"),
         ("[robot]\nstart_xy = [0.0]\n", r"robot\.start_xy = \[0\.0\]: expected a list of 2"),
-        ("[friction]\nrungs = -0.1\n", r"friction\.rungs = -0\.1: expected a number >= 0"),
+        ("[friction]\nrungs = -0.1\n", r"friction\.rungs = -0\.1: expected a number in \[0, 10\]"),
         ("[limits]\nhand_max_force = 0.0\n", r"limits\.hand_max_force = 0\.0: expected"),
         ("ladder = 3\n", r"ladder = 3: expected a table"),
     ],
@@ -170,6 +172,11 @@ def test_shared_scene_arguments():
     assert parser.parse_args([]).scene == "ladder_caged"
 
 
+def test_cli_scene_arguments_list_the_presets_without_importing_scenes():
+    assert cli_preset_names() == preset_names()
+    assert DEFAULT_SCENE == DEFAULT_PRESET
+
+
 def test_cli_scene_show_json(capsys):
     from rung.cli import main
 
@@ -191,3 +198,73 @@ def test_bench_scene_prints_its_table(capsys):
     assert main(["bench", "scene", "--repeats", "3"]) == 0
     out = capsys.readouterr().out
     assert "rung bench scene" in out and "slowest full check" in out and "us target" in out
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("ladder.rung_spacing=100",
+         "ladder.rung_spacing = 100.0: expected a number in (0.15, 0.6] [m]: fixed-ladder "
+         "rules space rungs 0.225-0.36 m apart"),
+        ("ladder.rung_count=100000",
+         "ladder.rung_count = 100000: expected an integer in [1, 100]: a ladder at most 30 m "
+         "long"),
+        ("ladder.rung_count=99",
+         "ladder.rung_count = 99: expected a ladder at most 30 m long along its rails (these "
+         "rungs make it 30.60 m with ladder.first_rung_height and ladder.rail_extension)"),
+        ("cage.hoop_spacing=0.0001",
+         "cage.hoop_spacing = 0.0001: expected a number in (0.2, 1.5] [m]: fixed-ladder rules "
+         "space hoops at most 1.22 m apart"),
+        ("cage.hoop_segments=100000",
+         "cage.hoop_segments = 100000: expected an integer in [2, 64]: 12 straight segments "
+         "already follow the half circle within 10 mm"),
+        ("cage.bar_count=1000",
+         "cage.bar_count = 1000: expected an integer in [2, 32]: fixed-ladder rules space bars "
+         "at most 0.24 m apart, 5-7 on a cage"),
+        ("ladder.rung_diameter=0.001",
+         "ladder.rung_diameter = 0.001: expected a number in (0.01, 0.1] [m]: fixed-ladder "
+         "rules ask >= 19 mm; hands grasp rungs of 19-50 mm"),
+        ("friction.rungs=1e308",
+         "friction.rungs = 1e+308: expected a number in [0, 10] [-]: dry friction "
+         "coefficients stay below about 2"),
+        ("ground.size=1e9",
+         "ground.size = 1000000000.0: expected a number in (0, 100] [m]: a slab for a robot "
+         "and a ladder"),
+        ("limits.hand_max_force=1e300",
+         "limits.hand_max_force = 1e+300: expected a number in (0, 1e+09] [N]: 1e9 N is "
+         "unlimited for any robot"),
+        ("ladder.rung_spacing=99999999999999999999999999999",
+         "ladder.rung_spacing = 1e+29: expected a number in (0.15, 0.6] [m]: fixed-ladder "
+         "rules space rungs 0.225-0.36 m apart"),
+    ],
+)
+def test_sizes_are_bounded_by_what_a_ladder_can_be(override, message):
+    with pytest.raises(SceneConfigError) as info:
+        load_scene_config("ladder_caged", [override])
+    text = str(info.value)
+    assert text.endswith(message), text
+    assert text.startswith(str(PRESETS_DIR / "ladder_caged.toml") + " (with --set ")
+    assert info.value.field == override.split("=")[0]
+
+
+def test_the_number_of_ladder_parts_is_bounded():
+    with pytest.raises(SceneConfigError) as info:
+        load_scene_config("ladder_caged", ["ladder.rung_count=97", "cage.hoop_spacing=0.21",
+                                           "cage.hoop_segments=64", "cage.bar_count=32"])
+    assert str(info.value).endswith(
+        "cage.hoop_spacing = 0.21: expected a ladder and cage of at most 1000 parts (these sizes "
+        "make 8909: fewer rungs, fewer hoop segments or hoops farther apart)"
+    )
+
+
+@pytest.mark.slow
+def test_a_scene_near_the_part_bound_loads_in_seconds():
+    """97 rungs and a cage of hoops 0.45 m apart: 974 parts, the count the bound allows."""
+    import time
+
+    start = time.perf_counter()
+    scene = Scene.load("ladder_caged", ["ladder.rung_count=97", "cage.hoop_spacing=0.45"])
+    elapsed = time.perf_counter() - start
+    parts = [o for o in scene.world.objects if o.kind in ("rung", "rail", "hoop", "bar")]
+    assert 900 <= len(parts) <= 1000
+    assert elapsed < 30.0, f"{elapsed:.1f} s"

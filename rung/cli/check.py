@@ -5,11 +5,25 @@ from __future__ import annotations
 import argparse
 import json
 
-from rich.console import Console
-from rich.table import Table
+#: With ``--method all`` the exit status follows this method: the exact estimator.
+DECIDING_METHOD = "lp"
 
-from stability import METHODS, StabilityError
-from stability.stance_file import load_stance_file
+
+def _method_names() -> list[str]:
+    from stability import METHODS
+
+    return list(METHODS)
+
+
+class _MethodChoices:
+    """The method names for argparse's ``choices``, read from the registry only when a value
+    is checked or help is shown (building the parser must not import stability)."""
+
+    def __iter__(self):
+        return iter(["all", *_method_names()])
+
+    def __contains__(self, name) -> bool:
+        return name in list(self)
 
 
 def add_parser(subparsers) -> None:
@@ -19,56 +33,89 @@ def add_parser(subparsers) -> None:
         description=(
             "Read a stance (contacts, CoM, mass, force limits) from JSON and print each "
             "estimator's verdict. The schema is documented in stability/stance_file.py and "
-            "the README. Exit status 0 when evaluated, 2 on bad input."
+            "the README. A method that does not apply to the stance (zmp on contacts that are "
+            "not coplanar) or refuses it (minkowski over its vertex budget) says so in its "
+            "row. Exit status: 0 stable, 1 unstable or no verdict (with --method all: lp's "
+            "verdict decides), 2 bad input, 3 an internal failure."
         ),
     )
     parser.add_argument("file", help="stance JSON file")
     parser.add_argument(
         "--method",
         default="all",
-        choices=["all", *METHODS],
-        help="estimator to run (default: all)",
+        choices=_MethodChoices(),
+        metavar="METHOD",
+        help="estimator to run: all, lp, minkowski, hull, cone or zmp (default: all)",
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from rung.cli import EXIT_DONE, EXIT_NEGATIVE
+    from rung.cli.common import add_row, table
+    from stability import METHODS, NotApplicableError, StabilityError, TooManyVerticesError
+    from stability.stance_file import load_stance_file
+
     stance = load_stance_file(args.file)
     names = list(METHODS) if args.method == "all" else [args.method]
+    deciding = DECIDING_METHOD if args.method == "all" else args.method
     results = {}
     for name in names:
         try:
-            results[name] = stance.evaluate(name).to_dict()
+            results[name] = {**stance.evaluate(name).to_dict(), "status": "evaluated"}
+        except NotApplicableError as error:
+            results[name] = _no_verdict(name, "not applicable", error)
+        except TooManyVerticesError as error:
+            results[name] = _no_verdict(name, "refused", error)
         except StabilityError as error:
-            # With every method, one method's refusal (NotApplicableError, a Minkowski sum
-            # over budget) or failure is reported in its row, not fatal; the file's fields
-            # were validated when it was read.
-            if args.method != "all":
+            # An internal failure: fatal for the deciding method, one row for the others.
+            if name == deciding:
                 raise
-            results[name] = {"method": name, "error": str(error)}
+            results[name] = _no_verdict(name, "failed", error)
+    stable = results[deciding]["stable"]
+    status = EXIT_DONE if stable else EXIT_NEGATIVE
     if args.json:
-        print(json.dumps({"file": args.file, "verdicts": results}, indent=2))
-        return 0
-    table = Table(title=f"{args.file}: {len(stance.contacts)} contacts, {stance.mass:g} kg")
-    for column in ("method", "stable", "strength ratio", "time [ms]", "note"):
-        table.add_column(column, justify="right" if column.startswith(("str", "time")) else "left")
+        print(json.dumps({
+            "file": args.file,
+            "stable": stable,
+            "decided_by": deciding,
+            "verdicts": results,
+        }, indent=2))
+        return status
+    from rich.console import Console
+
+    shown = table(
+        f"{args.file}: {len(stance.contacts)} contacts, {stance.mass:g} kg",
+        ("method", "stable", "strength ratio", "time [ms]", "note"),
+        right=("strength ratio", "time [ms]"),
+    )
     for name, result in results.items():
-        if "error" in result:
-            table.add_row(name, "-", "-", "-", result["error"])
+        if result["status"] != "evaluated":
+            add_row(shown, name, "-", "-", "-", f"{result['status']} (below)")
             continue
         ratio = result["strength_ratio"]
-        shown = ratio if isinstance(ratio, str) else f"{ratio:.4f}"
         note = METHODS[name].summary
         if not result["exact"]:
             note += " (ratio certified to 5e-6)"
-        table.add_row(
+        add_row(
+            shown,
             name,
             "yes" if result["stable"] else "no",
-            shown,
+            ratio if isinstance(ratio, str) else f"{ratio:.4f}",
             f"{result['solve_time'] * 1e3:.3f}",
             note,
         )
-    Console().print(table)
-    return 0
+    console = Console()
+    console.print(shown)
+    for name, result in results.items():
+        if result["status"] != "evaluated":
+            console.print(f"{name}: {result['status']}: {result['reason']}", markup=False)
+    answer = {True: "stable", False: "unstable", None: "no verdict"}[stable]
+    console.print(f"{deciding}: {answer}" + ("" if status == EXIT_DONE else " (exit status 1)"),
+                  markup=False)
+    return status
 
+
+def _no_verdict(name: str, status: str, error: Exception) -> dict:
+    return {"method": name, "stable": None, "status": status, "reason": str(error)}

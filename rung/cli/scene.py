@@ -5,11 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
-
-from scenes import add_scene_arguments, load_scene_from_args
+from rung.cli.scene_args import add_scene_arguments
 
 
 def add_parser(subparsers) -> None:
@@ -30,48 +26,48 @@ def add_parser(subparsers) -> None:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    summary = load_scene_from_args(args).summary()
+    from rich.console import Console
+
+    from rung.cli.common import add_row, table
+    from rung.cli.scene_args import load_scene_from_args
+    from rung.cli.scene_summary import scene_summary
+
+    summary = scene_summary(load_scene_from_args(args))
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
     console = Console()
     robot = summary["robot"]
-    console.print(f"[bold]scene[/bold] {summary['scene']}  ({summary['source']})")
-    table = Table(title=f"robot {robot['name']}")
-    table.add_column("quantity")
-    table.add_column("value", justify="right")
-    table.add_row(escape("mass [kg]"), f"{robot['mass_kg']:.2f}")
-    table.add_row("degrees of freedom", str(robot["dof"]))
-    table.add_row(
-        "links / collision shapes", f"{robot['links']} / {robot['collision_geometries']}"
-    )
-    table.add_row(escape("standing base height [m]"), f"{robot['standing_base_height_m']:.3f}")
+    console.print(f"scene {summary['scene']}  ({summary['source']})", markup=False)
+    shown = table(f"robot {robot['name']}", ("quantity", "value"), right=("value",))
+    add_row(shown, "mass [kg]", f"{robot['mass_kg']:.2f}")
+    add_row(shown, "degrees of freedom", robot["dof"])
+    add_row(shown, "links / collision shapes",
+            f"{robot['links']} / {robot['collision_geometries']}")
+    add_row(shown, "standing base height [m]", f"{robot['standing_base_height_m']:.3f}")
     for name, length in robot["link_lengths_m"].items():
-        table.add_row(escape(f"{name} [m]"), f"{length:.3f}")
+        add_row(shown, f"{name} [m]", f"{length:.3f}")
     for limb, value in summary["effector_limits_N"].items():
-        table.add_row(escape(f"{limb} force cap [N]"), f"{value:.1f}")
-    console.print(table)
+        add_row(shown, f"{limb} force cap [N]", f"{value:.1f}")
+    console.print(shown)
 
     config = summary["config"]
     for section in ("ladder", "cage", "wall", "ground", "friction", "limits", "contacts"):
-        values = config.get(section, {})
-        table = Table(title=section)
-        table.add_column("key")
-        table.add_column("value", justify="right")
-        for key, value in values.items():
-            table.add_row(key, str(value))
-        console.print(table)
+        shown = table(section, ("key", "value"), right=("value",))
+        for key, value in config.get(section, {}).items():
+            add_row(shown, key, value)
+        console.print(shown)
 
-    table = Table(title="holds")
-    for column in ("name", "centre [m]", "radius [m]", "mu"):
-        table.add_column(escape(column), justify="right")
+    columns = ("name", "centre [m]", "radius [m]", "mu")
+    shown = table("holds", columns, right=columns)
     for hold in summary["holds"]:
         centre = " ".join(f"{v:.3f}" for v in hold.get("centre", [0.0, 0.0, hold.get("height")]))
-        table.add_row(hold["name"], centre, f"{hold.get('radius', 0.0):.3f}", f"{hold['mu']:.2f}")
-    console.print(table)
+        add_row(shown, hold["name"], centre, f"{hold.get('radius', 0.0):.3f}", f"{hold['mu']:.2f}")
+    console.print(shown)
     counts = ", ".join(f"{n} {kind}" for kind, n in summary["world_objects"].items())
     console.print(
         f"world: {counts}; pairs checked: {summary['self_collision_pairs']} self, "
-        f"{summary['world_collision_pairs']} robot-world"
+        f"{summary['world_collision_pairs']} robot-world",
+        markup=False,
     )
     return 0

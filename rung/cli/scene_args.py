@@ -1,17 +1,33 @@
-"""The ``--scene FILE --set key.path=value`` options shared by every command that takes a scene."""
+"""The ``--scene FILE --set key.path=value`` options of every command that takes a scene.
+
+Adding the options imports nothing but the standard library (the preset names are read from
+the scenes package's folder without importing it), so ``rung --help`` stays fast.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
+from pathlib import Path
 
-from scenes.config import DEFAULT_PRESET, preset_names
+#: The scene used when none is given (scenes.config.DEFAULT_PRESET; a test keeps them equal).
+DEFAULT_SCENE = "ladder_caged"
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped scene presets, found without importing ``scenes``."""
+    spec = importlib.util.find_spec("scenes")
+    if spec is None or not spec.submodule_search_locations:
+        return []
+    folder = Path(next(iter(spec.submodule_search_locations))) / "presets"
+    return sorted(path.stem for path in folder.glob("*.toml"))
 
 
 def add_scene_arguments(
     parser: argparse.ArgumentParser,
     *,
     positional: bool = False,
-    default: str | None = DEFAULT_PRESET,
+    default: str | None = DEFAULT_SCENE,
     default_help: str | None = None,
 ) -> None:
     """Add the scene option (``--scene``, or a positional ``scene`` if ``positional``) and
@@ -37,6 +53,6 @@ def add_scene_arguments(
 
 def load_scene_from_args(args: argparse.Namespace):
     """The :class:`scenes.Scene` named by the parsed ``scene`` and ``overrides`` arguments."""
-    from scenes.scene import Scene
+    from scenes import Scene
 
     return Scene.load(args.scene, overrides=args.overrides)
