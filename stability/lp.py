@@ -67,6 +67,9 @@ DECISION_WINDOW = 1e-5
 #: Largest relative gap between the bounds of a fast answer; the reported ratio (the upper
 #: bound) is then within this of the optimum.
 RATIO_GAP = 1e-5
+#: Largest relative excess of the lower bound over the upper one that rounding and the
+#: regularisation explain (measured: 3e-8); beyond it the fast answer is not trusted.
+BOUND_CONSISTENCY = 1e-7
 #: A lower bound above this certifies that the load cannot be supported at any practical
 #: scale: reported as ``inf`` without an exact solve.
 UNSUPPORTABLE_RATIO = 1e6
@@ -390,9 +393,10 @@ class ForceLimitedProblem:
             upper = self._upper_bound(u)
             lower = self._lower_bound(b, x)
             decided = upper <= 1.0 - DECISION_WINDOW or lower > 1.0 + DECISION_WINDOW
-            # A lower bound above the upper one means the forces' residual (within tolerance)
+            # A lower bound above the upper one (beyond the regularisation's effect on the
+            # multipliers, about 3e-8 relative) means the forces' residual, within tolerance,
             # hides an infeasibility: only the exact LP can tell.
-            consistent_bounds = lower <= upper * (1.0 + 1e-9)
+            consistent_bounds = lower <= upper * (1.0 + BOUND_CONSISTENCY)
             if decided and consistent_bounds and upper <= lower * (1.0 + RATIO_GAP):
                 return self._answer(upper, u, residual, False, lower)
         elif self._lower_bound(b, x) >= UNSUPPORTABLE_RATIO:
