@@ -6,7 +6,7 @@ import logging
 from collections.abc import Sequence
 
 from planner.convert import plan_stance
-from planner.moves import MoveResult
+from planner.moves import MoveFailure
 from planner.plan_file import Plan, PlanMove, Segment, Waypoint
 from planner.sequence import ClimbResult
 from planner.timing import TimingOptions, segment_times
@@ -22,7 +22,6 @@ def build_plan(
     scene_name: str,
     overrides: Sequence[str] = (),
     timing: TimingOptions | None = None,
-    failed_move: MoveResult | None = None,
 ) -> Plan:
     """The plan of ``climb`` (complete or partial).
 
@@ -32,7 +31,8 @@ def build_plan(
         scene_name: Preset name or scene file, for the plan's ``scene.name``.
         overrides: The ``--set`` overrides applied.
         timing: Velocity and acceleration limits.
-        failed_move: The move that stopped a partial plan, listed as failed.
+
+    A partial plan (``climb.success`` false) lists the move that stopped it as ``failed``.
     """
     from scenes.validation import to_table
 
@@ -70,11 +70,11 @@ def build_plan(
             planning_time=move.planning_time, status="planned",
             min_strength_ratio=worst_ratio, min_clearance=least_clearance,
         ))
-    if failed_move is not None:
+    if isinstance(climb.failure, MoveFailure):
         moves.append(PlanMove(
-            limb=failed_move.limb, from_stance=len(climb.moves), to_stance=None, segments=None,
-            planning_time=failed_move.planning_time, status="failed",
-            reason=failed_move.failure.describe() if failed_move.failure else "",
+            limb=climb.failure.limb, from_stance=len(climb.moves), to_stance=None,
+            segments=None, planning_time=0.0, status="failed",
+            reason=climb.failure.describe(),
         ))
     return Plan(
         scene=scene_name,

@@ -14,6 +14,7 @@ would make every state near them invalid).
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -67,6 +68,11 @@ class HoldKinematics:
         # a chain's Jacobian is non-zero only on its joints' columns: keep the state's
         self._columns = layout.v_index
 
+    def retarget(self, index: int, placement: pin.SE3) -> None:
+        """Set the hold pose of the ``index``-th limb (T_world_pad as a pinocchio SE3)."""
+        self.targets[index] = placement.copy()
+        self._x = None  # cached residual and Jacobian belong to the old targets
+
     def _configuration(self, x: np.ndarray) -> np.ndarray:
         return self.layout.to_configuration(x)
 
@@ -75,10 +81,12 @@ class HoldKinematics:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, self._configuration(x))
         residual = self._residual
-        for k, (frame, target) in enumerate(zip(self.frames, self.targets, strict=True)):
+        k = 0
+        for frame, target in zip(self.frames, self.targets, strict=True):
             pose = pin.updateFramePlacement(model, data, frame)
-            residual[6 * k: 6 * k + 3] = pose.translation - target.translation
-            residual[6 * k + 3: 6 * k + 6] = pin.log3(target.rotation.T @ pose.rotation)
+            residual[k: k + 3] = pose.translation - target.translation
+            residual[k + 3: k + 6] = pin.log3(target.rotation.T @ pose.rotation)
+            k += 6
         self._x = None  # the Jacobian buffer no longer matches
         return residual
 
@@ -124,7 +132,7 @@ class HoldKinematics:
         joints = x[offset:]
         np.clip(joints, lower, upper, out=joints)
         residual = self.residual(x)
-        error = float(np.max(np.abs(residual)))
+        error = float(np.abs(residual).max())
         if error <= PROJECTION_TOLERANCE:
             return True
         free = np.ones(layout.dimension, dtype=bool)
@@ -134,9 +142,10 @@ class HoldKinematics:
                 _, jacobian = self.evaluate(x)
                 solver = _StepSolver(jacobian, free)
             step = solver.step(residual)
-            blocked = (((joints <= lower) & (step[offset:] < 0.0))
-                       | ((joints >= upper) & (step[offset:] > 0.0))) & free[offset:]
-            if np.any(blocked):
+            joint_step = step[offset:]
+            blocked = (((joints <= lower) & (joint_step < 0.0))
+                       | ((joints >= upper) & (joint_step > 0.0))) & free[offset:]
+            if blocked.any():
                 free[offset:] &= ~blocked
                 _, jacobian = self.evaluate(x)
                 solver = _StepSolver(jacobian, free)
@@ -144,7 +153,7 @@ class HoldKinematics:
             x += step
             np.clip(joints, lower, upper, out=joints)
             residual = self.residual(x)
-            previous, error = error, float(np.max(np.abs(residual)))
+            previous, error = error, float(np.abs(residual).max())
             if error <= PROJECTION_TOLERANCE:
                 return True
             if error > 0.5 * previous:  # slow or diverging: refresh the Jacobian
@@ -157,16 +166,20 @@ class _StepSolver:
     Jacobian (its Gram matrix inverted once)."""
 
     def __init__(self, jacobian: np.ndarray, free: np.ndarray) -> None:
+        self.all_free = bool(free.all())
         self.free = free.copy()
-        self.J = jacobian[:, self.free]
-        gram = self.J @ self.J.T
-        gram[np.diag_indices_from(gram)] += DAMPING
-        self.inverse = np.linalg.inv(gram)
-        self._step = np.zeros(len(free))
+        J = jacobian if self.all_free else jacobian[:, self.free]
+        gram = J @ J.T
+        gram.flat[:: len(gram) + 1] += DAMPING
+        # the least-norm map residual -> step, J^T (J J^T)^-1, formed once
+        self.pseudo_inverse = J.T @ np.linalg.inv(gram)
+        self.size = len(free)
 
     def step(self, residual: np.ndarray) -> np.ndarray:
-        step = self._step.copy()
-        step[self.free] = -(self.J.T @ (self.inverse @ residual))
+        if self.all_free:
+            return -(self.pseudo_inverse @ residual)
+        step = np.zeros(self.size)
+        step[self.free] = -(self.pseudo_inverse @ residual)
         return step
 
 
@@ -181,7 +194,9 @@ def hold_constraint(kinematics: HoldKinematics, *, tolerance: float = 1e-4):
         def __init__(self) -> None:
             super().__init__(kinematics.layout.dimension, kinematics.rows, tolerance)
             self.kinematics = kinematics
+            #: Projections made and the CPU time they took [s].
             self.projections = 0
+            self.projection_time = 0.0
 
         def function(self, x, out) -> None:
             residual, _ = self.kinematics.evaluate(np.asarray(x))
@@ -193,6 +208,10 @@ def hold_constraint(kinematics: HoldKinematics, *, tolerance: float = 1e-4):
 
         def project(self, x) -> bool:
             self.projections += 1
-            return self.kinematics.project(x)
+            started = time.process_time()
+            try:
+                return self.kinematics.project(x)
+            finally:
+                self.projection_time += time.process_time() - started
 
     return HoldConstraint()

@@ -9,6 +9,7 @@ reference so that it stays small (far from the exp map's singularity at pi) duri
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -56,6 +57,8 @@ class StateLayout:
         self.offset = 6 if self.base else 0
         self.dimension = self.offset + len(joints)
         self.R_reference = pin.Quaternion(self.reference[3:7]).toRotationMatrix()
+        quaternion = self.reference[3:7] / np.linalg.norm(self.reference[3:7])
+        self._quaternion = tuple(float(v) for v in quaternion)
         model = robot.model
         lower = model.lowerPositionLimit[self.q_index]
         upper = model.upperPositionLimit[self.q_index]
@@ -68,8 +71,20 @@ class StateLayout:
         q = self.reference.copy()
         if self.base:
             q[:3] = x[:3]
-            rotation = self.R_reference @ pin.exp3(x[3:6])
-            q[3:7] = pin.Quaternion(rotation).coeffs()
+            # quaternion of R_reference exp3(r): q_reference * (sin(t/2) r/t, cos(t/2)),
+            # written out (this runs once per projection step)
+            rx, ry, rz = float(x[3]), float(x[4]), float(x[5])
+            angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if angle < 1e-9:
+                scale, bw = 0.5, 1.0
+            else:
+                scale, bw = math.sin(0.5 * angle) / angle, math.cos(0.5 * angle)
+            bx, by, bz = rx * scale, ry * scale, rz * scale
+            ax, ay, az, aw = self._quaternion
+            q[3] = aw * bx + bw * ax + ay * bz - az * by
+            q[4] = aw * by + bw * ay + az * bx - ax * bz
+            q[5] = aw * bz + bw * az + ax * by - ay * bx
+            q[6] = aw * bw - ax * bx - ay * by - az * bz
         q[self.q_index] = x[self.offset:]
         return q
 

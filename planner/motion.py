@@ -140,6 +140,9 @@ class MotionResult:
         margin: The margin planned with [m] (lowered below the requested one when the start
             or goal is closer to something).
         projections: Projections the constraint made.
+        projection_time: CPU time of those projections [s].
+        validity_checks: States OMPL checked.
+        validity_time: CPU time of those checks [s].
     """
 
     success: bool
@@ -150,6 +153,9 @@ class MotionResult:
     planning_time: float = 0.0
     margin: float = 0.0
     projections: int = 0
+    projection_time: float = 0.0
+    validity_checks: int = 0
+    validity_time: float = 0.0
 
 
 class MotionPlanner:
@@ -193,9 +199,11 @@ class MotionPlanner:
         goal_q = scene.robot.check_configuration(goal_q).copy()
         strict = ValidityChecker(scene, support, reference=start_q, whitelist=whitelist)
 
-        def failed(kind: str, reason: str, detail=None, margin=0.0, projections=0):
+        stats: dict = {}
+
+        def failed(kind: str, reason: str, detail=None, margin=0.0):
             return MotionResult(False, kind, reason, detail, (), time.perf_counter() - began,
-                                margin, projections)
+                                margin, **stats)
 
         reason = strict.explain(start_q)
         if reason is not None:
@@ -222,27 +230,28 @@ class MotionPlanner:
         if np.allclose(start_x, goal_x, atol=1e-9):
             return MotionResult(True, None, "", None, (start_q,), time.perf_counter() - began,
                                 margin, 0)
-        raw, projections, status = self._solve(layout, kinematics, checker, start_x, goal_x,
-                                               time_limit or options.time_limit)
+        raw, stats, status = self._solve(layout, kinematics, checker, start_x, goal_x,
+                                         time_limit or options.time_limit)
         if raw is None:
             return failed("timeout", f"no path within {time_limit or options.time_limit:g} s "
-                          f"({status})", None, margin, projections)
+                          f"({status})", None, margin)
         dense = densify(raw, kinematics)
         if dense is None:
             return failed("projection", "densifying the path could not stay on the holds",
-                          None, margin, projections)
+                          None, margin)
         path = [layout.to_configuration(x) for x in dense]
         for index, q in enumerate(path):
             reason = strict.explain(q)
             if reason is not None:
                 return failed("recheck", f"waypoint {index} of {len(path)} failed the margin-0 "
-                              f"re-check: {reason.describe()}", reason, margin, projections)
+                              f"re-check: {reason.describe()}", reason, margin)
         return MotionResult(True, None, "", None, tuple(path), time.perf_counter() - began,
-                            margin, projections)
+                            margin, **stats)
 
     def _solve(self, layout, kinematics, checker, start_x, goal_x, time_limit):
-        """Run OMPL; the state path as vectors (or None), the projection count and the
-        planner status text. Every OMPL object lives and dies inside this call."""
+        """Run OMPL; the state path as vectors (or None), the projection and validity counts
+        and CPU times, and the planner status text. Every OMPL object lives and dies inside
+        this call."""
         from ompl import base as ob
         from ompl import geometric as og
 
@@ -266,7 +275,17 @@ class MotionPlanner:
         constrained.setDelta(options.delta)
         information = ob.ConstrainedSpaceInformation(constrained)
         setup = og.SimpleSetup(information)
-        setup.setStateValidityChecker(ompl_validity_checker(checker, layout.to_configuration))
+        adapter = ompl_validity_checker(checker, layout.to_configuration)
+        counts = {"validity_checks": 0, "validity_time": 0.0}
+
+        def is_valid(state) -> bool:
+            started = time.process_time()
+            counts["validity_checks"] += 1
+            valid = adapter(state)
+            counts["validity_time"] += time.process_time() - started
+            return valid
+
+        setup.setStateValidityChecker(is_valid)
         start, goal = constrained.allocState(), constrained.allocState()
         start.copy([float(v) for v in start_x])
         goal.copy([float(v) for v in goal_x])
@@ -274,13 +293,17 @@ class MotionPlanner:
         setup.setPlanner(get_planner(options.planner)(information))
         status = setup.solve(float(time_limit))
         text = status.asString()
+        stats = {"projections": constraint.projections,
+                 "projection_time": constraint.projection_time, **counts}
         if not setup.haveExactSolutionPath():
-            return None, constraint.projections, text
+            return None, stats, text
         setup.simplifySolution(options.simplify_time)
         path = setup.getSolutionPath()
         states = [np.array([path.getState(i)[k] for k in range(dimension)])
                   for i in range(path.getStateCount())]
-        return states, constraint.projections, text
+        stats = {"projections": constraint.projections,
+                 "projection_time": constraint.projection_time, **counts}
+        return states, stats, text
 
 
 def densify(states: list[np.ndarray], kinematics: HoldKinematics) -> list[np.ndarray] | None:

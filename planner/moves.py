@@ -53,6 +53,11 @@ class MoveOptions:
 
     Attributes:
         lift_height: How far a pad moves straight off (and onto) its hold [m].
+        hand_retreat: How far a hand then draws back toward the climber, horizontally, before
+            its swing (and comes forward after it) [m]: a hand above a rung reaches past
+            it, and the forearm would sweep through the next rung.
+        retreat_keeps_com: Whether the retreat also holds the CoM's horizontal position
+            (the body then leans in, and the shins can meet the rungs).
         ik_candidates: IK candidates tried for the goal, in the IK's order.
         swing_attempts: Swing plans tried per IK candidate (OMPL draws new samples each time).
         balance_inside: A shift is made when the CoM is less than this far inside the
@@ -62,10 +67,12 @@ class MoveOptions:
     """
 
     lift_height: float = 0.05
+    hand_retreat: float = 0.12
+    retreat_keeps_com: bool = False
     ik_candidates: int = 3
     swing_attempts: int = 2
-    balance_inside: float = 0.0
-    shift_inside: float = 0.02
+    balance_inside: float = 0.03
+    shift_inside: float = 0.04
     motion: MotionOptions = field(default_factory=MotionOptions)
 
     def __post_init__(self) -> None:
@@ -200,6 +207,9 @@ class MovePlanner:
             raise PlannerInputError("options", self.options, "a MoveOptions")
         self.solver = solver or StanceSolver(scene)
         self.motion = MotionPlanner(scene, self.options.motion)
+        from ik import LadderFrame
+
+        self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
         robot = scene.robot
         self._finger_index = {
             limb: np.array([robot.joint_q_index(j) for f in spec.fingers for j in f], dtype=int)
@@ -321,8 +331,10 @@ class MovePlanner:
         limbs = [name for name, _ in support.items()]
         kinematics = HoldKinematics(scene, layout, limbs + [limb], goal)
         exact = HoldKinematics(scene, layout, limbs, q)
-        kinematics.targets[: len(limbs)] = exact.targets
-        kinematics.targets[-1] = pin.SE3(np.asarray(pad[:3, :3]), np.asarray(pad[:3, 3]))
+        for index, placement in enumerate(exact.targets):
+            kinematics.retarget(index, placement)
+        kinematics.retarget(len(limbs), pin.SE3(np.asarray(pad[:3, :3]),
+                                                np.asarray(pad[:3, 3])))
         x = layout.from_configuration(goal)
         if not kinematics.project(x):
             raise self._fail(limb, source, target, "goal", "projection",
@@ -336,11 +348,17 @@ class MovePlanner:
         balanced = None
         four = ValidityChecker(self.scene, stance, reference=q)
         solution = self.solver.solve(stance, seed_q=q, spec=spec, balance=three.region)
-        seeds = ([solution.q] if solution.q is not None and four.is_valid(solution.q)
-                 else []) + [q]
-        for seed in seeds:
-            candidate = self._balance(seed, stance, three, q)
-            if candidate is not None and four.is_valid(candidate):
+        candidates = []
+        if solution.success or self._near_miss(solution):
+            snapped = self._onto(solution.q, stance, q)
+            if snapped is not None and four.is_valid(snapped):
+                candidates.append(lambda: snapped)
+                candidates.append(lambda: self._balance(snapped, stance, three, q))
+        candidates.append(lambda: self._balance(q, stance, three, q))
+        for make in candidates:
+            candidate = make()
+            if (candidate is not None and four.is_valid(candidate)
+                    and three.com_distance(self.scene.center_of_mass(candidate)) <= 0.0):
                 balanced = candidate
                 break
         if balanced is None:
@@ -355,14 +373,23 @@ class MovePlanner:
             raise self._fail(limb, stance, target, "shift", result.failure or "invalid",
                              f"shift motion: {result.reason}", detail=result.detail)
         end = result.path[-1]
-        if not three.is_valid(end):
-            reason = three.explain(end)
+        distance = three.com_distance(self.scene.center_of_mass(end))
+        if distance > 0.0:
             raise self._fail(limb, stance, target, "shift", "unstable",
-                             f"after the shift the three-point support still fails: "
-                             f"{reason.describe() if reason else 'unknown'}",
-                             com_distance=three.com_distance(self.scene.center_of_mass(end)))
+                             f"after the shift the CoM is still {1000 * distance:.1f} mm "
+                             f"outside the region of {stance.with_hold(limb, None)}",
+                             com_distance=distance)
         checker = ValidityChecker(self.scene, stance, reference=q)
         return PlannedSegment("shift", None, stance, None, result.path, checker)
+
+    def _onto(self, q, stance, holds_q) -> np.ndarray | None:
+        """``q`` projected onto ``stance``'s holds as they are at ``holds_q`` (None when the
+        projection does not converge)."""
+        layout = StateLayout(self.scene, q)
+        kinematics = HoldKinematics(self.scene, layout, [name for name, _ in stance.items()],
+                                    holds_q)
+        x = layout.from_configuration(q)
+        return layout.to_configuration(x) if kinematics.project(x) else None
 
     def _balance(self, q, stance, three, holds_q) -> np.ndarray | None:
         """``q`` moved, all four holds fixed, until its CoM is :attr:`MoveOptions.shift_inside`
@@ -438,6 +465,21 @@ class MovePlanner:
                 raise self._fail(limb, source, target, kind, _kind_of(reason),
                                  f"waypoint {index} of the {kind}: {reason.describe()}",
                                  detail=reason)
+        # a hand then draws back toward the climber, clear of the rungs, under the strict
+        # check (its hold no longer whitelisted): as far as it stays valid, up to
+        # hand_retreat (the swing's planner does the rest)
+        if limb in ("left_hand", "right_hand") and self.options.hand_retreat > 0.0:
+            strict = ValidityChecker(scene, support, reference=q)
+            for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0):
+                back = -self._forward * self.options.hand_retreat * fraction
+                try:
+                    retreat = self._line(path[-1], support, limb, back, kind, source, target,
+                                         keep_com=self.options.retreat_keeps_com)
+                except _Failed:
+                    continue
+                if all(strict.is_valid(waypoint) for waypoint in retreat):
+                    path += retreat
+                    break
         if kind == "place":
             path.reverse()
         return PlannedSegment(kind, limb, support, whitelist, tuple(path), checker)
@@ -449,10 +491,15 @@ class MovePlanner:
                          [c.normal for c in contacts], axis=0)
         return normal / np.linalg.norm(normal)
 
-    def _line(self, q, support, limb, displacement, kind, source, target) -> list[np.ndarray]:
+    def _line(self, q, support, limb, displacement, kind, source, target, *,
+              keep_com: bool = False) -> list[np.ndarray]:
         """Configurations moving ``limb``'s pad along ``displacement`` [m] (orientation kept)
-        with the ``support`` holds fixed, at most one densification step apart."""
+        with the ``support`` holds fixed (and with ``keep_com`` the CoM's horizontal position
+        too), at most one densification step apart."""
         scene = self.scene
+        model = scene.model
+        data = model.createData()
+        com = pin.centerOfMass(model, data, q)[:2].copy() if keep_com else None
         layout = StateLayout(scene, q)
         limbs = [name for name, _ in support.items()] + [limb]
         kinematics = HoldKinematics(scene, layout, limbs, q)
@@ -464,10 +511,11 @@ class MovePlanner:
             path = []
             ok = True
             for k in range(1, steps + 1):
-                kinematics.targets[-1] = pin.SE3(start.rotation,
-                                                 start.translation + displacement * k / steps)
+                kinematics.retarget(len(limbs) - 1, pin.SE3(
+                    start.rotation, start.translation + displacement * k / steps))
                 previous = x.copy()
-                if not kinematics.project(x):
+                if not (kinematics.project(x) if com is None
+                        else _project_with_com(kinematics, x, com, model, data)):
                     ok = False
                     break
                 if not _within_step(previous, x, layout):
@@ -492,6 +540,33 @@ class MovePlanner:
             return None
         checker = ValidityChecker(self.scene, support, reference=start)
         return PlannedSegment("swing", limb, support, None, result.path, checker)
+
+
+def _project_with_com(kinematics: HoldKinematics, x: np.ndarray, com_xy: np.ndarray, model,
+                      data, iterations: int = 30) -> bool:
+    """Gauss-Newton (least-norm steps) on the hold rows and the CoM's horizontal position,
+    joints clamped to their limits; ``x`` in place; True when both converged."""
+    from planner.constraint import PROJECTION_TOLERANCE
+
+    layout = kinematics.layout
+    for _ in range(iterations):
+        q = layout.to_configuration(x)
+        residual, jacobian = kinematics.evaluate(x)
+        com = pin.centerOfMass(model, data, q)
+        error = np.concatenate([residual, com[:2] - com_xy])
+        if float(np.abs(error).max()) <= PROJECTION_TOLERANCE:
+            return True
+        J_com = pin.jacobianCenterOfMass(model, data, q)[:2]
+        R_base = layout.R_reference @ pin.exp3(x[3:6])
+        rows = np.hstack([J_com[:, :3] @ R_base.T, J_com[:, 3:6] @ pin.Jexp3(x[3:6]),
+                          J_com[:, layout.v_index]])
+        A = np.vstack([jacobian, rows])
+        gram = A @ A.T
+        gram.flat[:: len(gram) + 1] += 1e-10
+        x -= A.T @ np.linalg.solve(gram, error)
+        joints = x[layout.offset:]
+        np.clip(joints, layout.joint_lower, layout.joint_upper, out=joints)
+    return False
 
 
 def _within_step(a: np.ndarray, b: np.ndarray, layout: StateLayout) -> bool:

@@ -184,7 +184,8 @@ class ClimbPlanner:
         scene: The scene.
         options: Search and move tuning.
         progress: Called with (event, data) as the search goes: ``("start", stance)``,
-            ``("move", MoveResult)`` after every planned move (success or not).
+            ``("begin", (limb, stance, next stance))`` before a move is planned and
+            ``("move", MoveResult)`` after it (success or not).
     """
 
     def __init__(self, scene: Scene, options: ClimbOptions | None = None,
@@ -236,15 +237,47 @@ class ClimbPlanner:
 
     # -- search ------------------------------------------------------------------------------
 
-    def plan(self, goal: Goal, *, start: Stance | None = None, direction: int = 1,
-             goal_rung: int | None = None) -> ClimbResult:
-        """Plan from the start to a stance meeting ``goal``.
+    def _goal(self, goal, start: Stance):
+        """(predicate, heuristic, direction) of a goal given as a rung, stance or predicate."""
+        count = len(self.scene.rungs)
+        if isinstance(goal, bool):
+            raise PlannerInputError("goal", goal, "a rung index, a stance or a predicate")
+        if isinstance(goal, int):
+            if not 1 <= goal <= count:
+                raise PlannerInputError("to_rung", goal, f"a rung 1..{count} of this ladder")
+            reached = feet_on_rung(goal)
+            targets = {f: goal for f in FEET}
+        elif isinstance(goal, Stance):
+            self.scene.check_stance(goal)
+            if len(goal.items()) != 4:
+                raise PlannerInputError("to", str(goal), "a stance where all four limbs hold")
+
+            def reached(stance: Stance, goal=goal) -> bool:
+                return stance == goal
+
+            targets = {limb: _level(hold) for limb, hold in goal.items()}
+        elif callable(goal):
+            return goal, (lambda stance: 0.0), 1
+        else:
+            raise PlannerInputError("goal", goal, "a rung index, a stance or a predicate")
+        start_level = sum(_level(start.hold_of(f)) for f in FEET)
+        goal_level = sum(targets.get(f, 0) for f in FEET)
+        direction = 1 if goal_level >= start_level else -1
+
+        def h(stance: Stance) -> float:
+            remaining = sum(abs(level - _level(stance.hold_of(limb)))
+                            for limb, level in targets.items())
+            return math.ceil(remaining / 2)
+
+        return reached, h, direction
+
+    def plan(self, goal: Goal | Stance | int, *, start: Stance | None = None) -> ClimbResult:
+        """Plan from the start to the goal.
 
         Args:
-            goal: Predicate on stances.
+            goal: A rung index (both feet on it), a four-point stance, or a predicate on
+                stances (then the search has no heuristic).
             start: Start stance (None: the default start).
-            direction: +1 to climb, -1 to descend.
-            goal_rung: The feet's target rung for the heuristic (None: no heuristic).
         """
         began = time.perf_counter()
         start_stance, start_q = self.start(start)
@@ -252,11 +285,7 @@ class ClimbPlanner:
         options = self.options
         counter = itertools.count()
 
-        def h(stance: Stance) -> float:
-            if goal_rung is None:
-                return 0.0
-            remaining = sum(abs(goal_rung - _level(stance.hold_of(f))) for f in FEET)
-            return math.ceil(remaining / 2)
+        goal, h, direction = self._goal(goal, start_stance)
 
         # node: (stance, q, moves so far)
         open_list: list = []
@@ -264,7 +293,8 @@ class ClimbPlanner:
         if goal(start_stance):
             return ClimbResult(True, start_stance, start_q, (), None, 0,
                                time.perf_counter() - began)
-        heapq.heappush(open_list, (options.weight * h(start_stance), next(counter), 0,
+        # ties go to the deeper node (-g), then to the gait's order (the counter)
+        heapq.heappush(open_list, (options.weight * h(start_stance), 0, next(counter), 0,
                                    start_stance, None, None))
         parents: dict[Stance, tuple[np.ndarray, tuple[MoveResult, ...]]] = {}
         closed: set[Stance] = set()
@@ -272,7 +302,7 @@ class ClimbPlanner:
         last_failure: MoveFailure | None = None
         best_failure: MoveFailure | None = None
         while open_list:
-            _, _, g, stance, parent, move = heapq.heappop(open_list)
+            _, _, _, g, stance, parent, move = heapq.heappop(open_list)
             if stance in closed:
                 continue
             if parent is None:
@@ -289,6 +319,7 @@ class ClimbPlanner:
                             f"the search planned {evaluations} moves without reaching the goal")
                         break
                     evaluations += 1
+                    self.progress("begin", (limb, parent, stance))
                     result = self.moves.plan(parent_q, parent, limb, hold)
                     self._cache[key] = result
                     self.progress("move", result)
@@ -311,7 +342,8 @@ class ClimbPlanner:
                 if child in closed:
                     continue
                 f = g + 1 + options.weight * h(child)
-                heapq.heappush(open_list, (f, next(counter), g + 1, child, stance, (limb, hold)))
+                heapq.heappush(open_list, (f, -(g + 1), next(counter), g + 1, child, stance,
+                                           (limb, hold)))
         failure = best_failure or last_failure or "no move of the gait leads on from here"
         return ClimbResult(False, start_stance, start_q, best[4], failure, evaluations,
                            time.perf_counter() - began)

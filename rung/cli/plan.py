@@ -1,0 +1,140 @@
+"""``rung plan``: plan a climb (contact sequence and constrained motions) into plan.json."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from rung.cli.arguments import bounded_float, bounded_int
+from rung.cli.scene_args import add_scene_arguments
+
+#: Exit status when no full plan was found (a partial plan is still written).
+EXIT_NOT_PLANNED = 1
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "plan",
+        help="plan a climb into a rung.plan/1 file",
+        description=(
+            "Plan a climb: a contact sequence over stances (weighted A* over the gait's "
+            "single-limb moves) and, for each move, OMPL constrained motions that keep the "
+            "holds exact, every waypoint checked for joint limits, collisions, holds and "
+            "force-limited static stability. Writes plan.json (\"rung.plan/1\"). Exit 0 "
+            "with a full plan; 1 when a move could not be made (the plan so far is written "
+            "and the failing move named); 2 on bad input; 3 on an internal failure."
+        ),
+    )
+    add_scene_arguments(parser)
+    goal = parser.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--to-rung", type=int, metavar="K", help="goal: both feet on rung K")
+    goal.add_argument("--to", metavar="STANCE",
+                      help='goal stance, e.g. "left_hand=8,right_hand=8,left_foot=4,'
+                           'right_foot=4"')
+    parser.add_argument("--from", dest="start", metavar="STANCE",
+                        help="start stance (default: feet on the ground, hands on the rungs "
+                             "they reach)")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="random seed of the motion planner (default 1); a seed gives "
+                             "the same plan")
+    parser.add_argument("--planner", default="RRTConnect",
+                        help="OMPL planner name (default RRTConnect; an unknown name lists "
+                             "the valid ones)")
+    parser.add_argument("--time-limit", type=bounded_float(0.0, 600.0, unit="s"), default=10.0,
+                        metavar="T", help="seconds per motion plan, in (0, 600] (default 10)")
+    parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=40, metavar="N",
+                        help="moves the search may plan before it gives up (default 40)")
+    parser.add_argument("--out", required=True, metavar="FILE",
+                        help="plan file to write (.json); missing folders are created")
+    parser.set_defaults(func=run)
+
+
+def _number(value, scale: float = 1.0, digits: int = 3) -> str:
+    if value is None:
+        return "-"
+    return f"{value * scale:.{digits}f}" if math.isfinite(value) else "inf"
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from planner import (
+        ClimbOptions,
+        ClimbPlanner,
+        MotionOptions,
+        MoveOptions,
+        PlannerInputError,
+        build_plan,
+        get_planner,
+        save_plan,
+        seed_ompl,
+    )
+    from rung.cli.common import add_row, output_file, table
+    from rung.cli.scene_args import load_scene_from_args
+
+    out = output_file(args.out, option="--out", suffixes=(".json",))
+    get_planner(args.planner)  # an unknown name is bad input before anything is loaded
+    scene = load_scene_from_args(args)
+    if args.to_rung is not None:
+        if not 1 <= args.to_rung <= len(scene.rungs):
+            raise PlannerInputError("--to-rung", args.to_rung,
+                                    f"a rung 1..{len(scene.rungs)} of this ladder")
+        goal = args.to_rung
+    else:
+        goal = scene.parse_stance(args.to)
+    start = scene.parse_stance(args.start) if args.start else None
+    seed_ompl(args.seed)
+    options = ClimbOptions(
+        max_evaluations=args.max_moves,
+        move=MoveOptions(motion=MotionOptions(planner=args.planner,
+                                              time_limit=args.time_limit)),
+    )
+    err = Console(stderr=True)
+    progress = Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                        console=err, transient=False)
+    tasks: dict = {}
+    state = {"count": 0}
+
+    def report(event: str, data) -> None:
+        if event == "start":
+            err.print(f"start: {data}")
+            return
+        if event == "begin":
+            state["count"] += 1
+            limb, _, target = data
+            tasks["current"] = progress.add_task(
+                f"move {state['count']:2d}: {limb} -> {target.hold_of(limb)}", total=1)
+            return
+        if event == "move":
+            task = tasks.pop("current", None)
+            status = "ok" if data.success else f"failed ({data.failure.kind})"
+            if task is not None:
+                progress.update(task, completed=1,
+                                description=f"move {state['count']:2d}: {data.limb} -> "
+                                            f"{data.target.hold_of(data.limb)} {status} "
+                                            f"{data.planning_time:.1f} s")
+
+    with progress:
+        planner = ClimbPlanner(scene, options, progress=report)
+        climb = planner.plan(goal, start=start)
+    plan = build_plan(scene, climb, scene_name=args.scene, overrides=args.overrides)
+    save_plan(plan, out)
+    console = Console()
+    summary = table(f"plan: {len(plan.moves)} moves, {plan.duration:.1f} s of motion, "
+                    f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)",
+                    ["move", "limb", "to", "status", "plan [s]", "max ratio", "min clear [mm]"],
+                    right=("move", "plan [s]", "max ratio", "min clear [mm]"))
+    stances = climb.stances
+    for index, move in enumerate(plan.moves):
+        target = (str(stances[move.to_stance].hold_of(move.limb))
+                  if move.to_stance is not None else "-")
+        add_row(summary, str(index + 1), move.limb, target, move.status,
+                _number(move.planning_time, digits=1), _number(move.min_strength_ratio),
+                _number(move.min_clearance, 1000.0, 1))
+    console.print(summary)
+    console.print(f"wrote {out}")
+    if not climb.success:
+        err.print(f"rung plan: not planned: {climb.failure_text()}")
+        return EXIT_NOT_PLANNED
+    return 0
