@@ -257,6 +257,10 @@ class IKOptions:
         grasp_margin: A grasp height target keeps this far inside ``bounds.grasp_height``
             (the pads reach their targets to ``position_tolerance`` and
             ``orientation_tolerance``, which moves the grasp point by about 1 mm) [m].
+        grasp_min_tilt: A grasp height target keeps the grasp point at least this far (about
+            the rung axis) from straight above the axis, the top of the hand's reach where
+            the arm has no room left [rad]; on the 40 mm rung the highest default candidate
+            has 0.17.
         grasp_angle_prefer: Of the two pad angles that give a grasp height, the one nearer
             this is taken [rad] (negative: the palm behind the rung, a hook).
         ground_foot_distance: Horizontal distance from the ladder plane back to a sole centre
@@ -297,6 +301,7 @@ class IKOptions:
     hand_spacing: float = 0.40
     palm_line: float = 0.035
     grasp_margin: float = 0.002
+    grasp_min_tilt: float = 0.15
     grasp_angle_prefer: float = -0.8
     ground_foot_distance: float = 0.30
     foot_rung_offset: float = 0.05
@@ -341,6 +346,8 @@ class IKOptions:
         for name in ("collision_margin", "acceptance_clearance", "grasp_margin", "bound_slack"):
             value = getattr(self, name)
             _check(_finite(value) and value >= 0, f"IKOptions.{name}", value, "a number >= 0")
+        _check(_finite(self.grasp_min_tilt) and 0.0 <= self.grasp_min_tilt < 0.5 * math.pi,
+               "IKOptions.grasp_min_tilt", self.grasp_min_tilt, "an angle in [0, pi/2) [rad]")
         _whole("IKOptions", self, ("max_iterations", "finger_bisections"), 1)
         _check(isinstance(self.torso_frame, str) and bool(self.torso_frame),
                "IKOptions.torso_frame", self.torso_frame, "a frame name")

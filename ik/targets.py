@@ -221,28 +221,31 @@ def grasp_height_range(
 
 def grasp_window(
     rung: Rung, frame: LadderFrame, T_pad_hand: np.ndarray, palm_line: float,
-    bounds: StanceBounds, margin: float,
+    bounds: StanceBounds, margin: float, min_tilt: float = 0.0,
 ) -> tuple[float, float]:
-    """Grasp heights above the rung axis [m] that the hand frame reaches on ``rung`` and that
-    lie ``margin`` [m] inside ``bounds.grasp_height``: (low, high).
+    """Grasp heights above the rung axis [m] that the hand frame reaches on ``rung`` at least
+    ``min_tilt`` [rad] from straight above the axis, and that lie ``margin`` [m] inside
+    ``bounds.grasp_height``: (low, high).
 
-    The reach shrinks with the rung's radius (the hand frame turns about the rung axis at a
-    fixed distance from it), so thin rungs lower the window's top.
+    The hand frame turns about the rung axis at a fixed distance from it, which shrinks with
+    the rung's radius, so thin rungs lower the window's top.
 
     Raises:
         IKInputError: if no height meets both (naming the rung, its diameter and both ranges).
     """
     reach_low, reach_high = grasp_height_range(rung, frame, T_pad_hand, palm_line)
+    centre, amplitude = 0.5 * (reach_low + reach_high), 0.5 * (reach_high - reach_low)
+    top = centre + amplitude * math.cos(min_tilt)
     bound_low, bound_high = bounds.grasp_height
     low = max(bound_low + margin, reach_low)
-    high = min(bound_high - margin, reach_high)
+    high = min(bound_high - margin, top)
     if low > high:
         raise IKInputError(
             f"{rung.name} ({2e3 * rung.radius:.1f} mm diameter): this hand's frame reaches "
-            f"{reach_low:.4f} to {reach_high:.4f} m above the rung axis with palm_line = "
-            f"{palm_line} m, outside StanceBounds.grasp_height = {bounds.grasp_height} m "
-            f"(kept {margin} m inside); widen the bounds or move palm_line toward the "
-            "fingertips"
+            f"{reach_low:.4f} to {top:.4f} m above the rung axis with palm_line = "
+            f"{palm_line} m and grasp_min_tilt = {min_tilt} rad, outside "
+            f"StanceBounds.grasp_height = {bounds.grasp_height} m (kept {margin} m inside); "
+            "widen the bounds or move palm_line toward the fingertips"
         )
     return low, high
 
@@ -355,7 +358,7 @@ class TargetBuilder:
         along = lateral(limb, hold, options, hand_offset)
         point = rung_point(rung, along, self.frame, limb)
         low, high = grasp_window(rung, self.frame, self.T_pad_hand[limb], options.palm_line,
-                                 options.bounds, options.grasp_margin)
+                                 options.bounds, options.grasp_margin, options.grasp_min_tilt)
         height = float(np.clip(grasp_height, low, high))
         angle = grasp_angle(rung, self.frame, self.T_pad_hand[limb], options.palm_line,
                             height, prefer=options.grasp_angle_prefer)

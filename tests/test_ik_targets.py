@@ -3,7 +3,8 @@ seeded-pad test, and the IK over that range re-checked independently (tests.ik_c
 
 The grasp window is checked against the closed-form reach of the hand frame: it turns about
 the rung axis at sqrt((r + z)^2 + (palm_line - x)^2) from it, with (x, z) the hand frame's
-position in the pad frame, r the rung radius.
+position in the pad frame, r the rung radius; the window's top is that reach times the cosine
+of the least tilt from straight above the axis.
 """
 
 from __future__ import annotations
@@ -59,9 +60,11 @@ def test_grasp_targets_follow_the_rung(diameter, incline):
     T_pad_hand = builder.T_pad_hand["left_hand"]
     reach = _reach(T_pad_hand, rung.radius, options.palm_line)
     low, high = grasp_window(rung, builder.frame, T_pad_hand, options.palm_line,
-                             options.bounds, options.grasp_margin)
+                             options.bounds, options.grasp_margin, options.grasp_min_tilt)
     assert high == pytest.approx(min(options.bounds.grasp_height[1] - options.grasp_margin,
-                                     reach), abs=1e-9)
+                                     reach * math.cos(options.grasp_min_tilt)), abs=1e-9)
+    if diameter == 0.04:  # the paper's rung: every default candidate height is unclipped
+        assert high > 0.097
     assert low == pytest.approx(options.bounds.grasp_height[0] + options.grasp_margin)
     for height in (0.085, 0.092, 0.095, 0.097, 0.105):
         pad, reached = builder.hand_target("left_hand", OnRung(6), 0.0, height)
@@ -116,10 +119,13 @@ def _matrix_case(diameter, incline):
 @pytest.mark.parametrize("diameter, incline",
                          [_matrix_case(d, i) for d in DIAMETERS for i in INCLINES])
 def test_rung_diameter_and_incline_matrix(diameter, incline):
-    """Best of four candidates, four- and three-point stances, accepted and re-checked."""
+    """Every one of the four default candidates, four- and three-point stances, accepted and
+    re-checked."""
     scene = _scene(diameter, incline)
     solver = StanceSolver(scene)
     for text in (FOUR_POINT, "left_hand=6,right_hand=6,right_foot=2"):
-        best = solver.candidates(scene.parse_stance(text), 4)[0]
-        check_accepted(scene, best)
-        check_table_iii(scene, best)
+        solutions = solver.candidates(scene.parse_stance(text), 4)
+        assert [s.success for s in solutions] == [True] * 4, [s.reason for s in solutions]
+        for solution in solutions:
+            check_accepted(scene, solution)
+            check_table_iii(scene, solution)
