@@ -211,3 +211,24 @@ def test_phase_constants_come_from_the_options(caged_scene):
         ReachOptions(stall_steps=0)
     with pytest.raises(IKInputError, match=r"TaskWeights\.hand = -1"):
         TaskWeights(hand=-1)
+
+
+def test_bad_hook_and_spec_are_named(caged_scene, solver):
+    stance = caged_scene.parse_stance(FOUR_POINT)
+    with pytest.raises(IKInputError, match=r"on_step = 3: expected a callable taking an IKStep"):
+        solver.solve(stance, on_step=3)
+    with pytest.raises(IKInputError, match=r"spec = 'first': expected an ik\.CandidateSpec"):
+        solver.solve(stance, spec="first")
+
+
+def test_a_hook_that_raises_stops_the_solve(caged_scene, solver):
+    """The caller's exception is the caller's: it propagates unchanged."""
+    class Enough(Exception):
+        pass
+
+    def stop(step: IKStep) -> None:
+        if step.iteration == 3:
+            raise Enough
+
+    with pytest.raises(Enough):
+        solver.solve(caged_scene.parse_stance(FOUR_POINT), on_step=stop)
