@@ -355,7 +355,7 @@ def run_table4(
         "lp_grid": grid,
     }
     section = physics_section(settings, data["friction"], config.describe())
-    return Report("table4", _markdown(data, section), data, {})
+    return Report("table4", _markdown(data, section), data, {"table4.png": figure(data)})
 
 
 def _middle(bracket: dict) -> float | None:
@@ -465,9 +465,48 @@ def _markdown(data: dict, settings_section: str) -> str:
             "",
             _grid_table(data),
             "",
+            "![table4](table4.png)",
+            "",
             settings_section,
         ]
     )
+
+
+def figure(data: dict):
+    """Predicted against physical least finger torque, one point per (pose, load) and
+    estimator; thresholds at 0 drawn on the floor line, open ones on the ceiling line."""
+    import matplotlib.pyplot as plt
+
+    nominal = data["nominal_finger_torque"]
+    floor = data["config"]["torque_range"][0] * nominal / 2
+    ceiling = max(data["config"]["torque_range"][1], 10.0) * nominal * 2
+
+    def shown(bracket):
+        middle = _middle(bracket)
+        if middle is None:
+            return None if math.isnan(bracket["low"] or 0.0) else ceiling
+        return max(middle * nominal, floor)
+
+    fig, axis = plt.subplots(figsize=(6, 5))
+    markers = dict(zip(data["rows"][0]["predicted"], "os^vD", strict=False))
+    for method, marker in markers.items():
+        points = [
+            (shown(row["physical"]), shown(row["predicted"][method])) for row in data["rows"]
+        ]
+        points = [p for p in points if None not in p]
+        if points:
+            x, y = zip(*points, strict=True)
+            axis.scatter(x, y, marker=marker, label=method, alpha=0.7)
+    axis.plot([floor, ceiling], [floor, ceiling], color="0.5", linestyle="--", label="equal")
+    axis.axhline(floor, color="0.8", linewidth=0.8)
+    axis.axhline(ceiling, color="0.8", linewidth=0.8)
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlabel("PyBullet least holding finger torque [N m] (floor: 0, ceiling: none)")
+    axis.set_ylabel("estimator's least finger torque [N m]")
+    axis.set_title("Least finger torque per pose and load")
+    axis.legend(fontsize=8)
+    return fig
 
 
 def _grid_table(data: dict) -> str:
