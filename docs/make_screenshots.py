@@ -1,11 +1,12 @@
 """Write the README's two viewer screenshots into docs/ (needs Debian's chromium and playwright).
 
-    .venv/bin/python docs/make_screenshots.py
+    .venv/bin/rung plan --to-rung 3 --out out/climb.json
+    .venv/bin/python docs/make_screenshots.py out/climb.json [FRACTION]
 
 1. ``viewer_candidate.png``: the best IK candidate of the default four-point stance.
-2. ``viewer_plan.png``: a plan mid-move. Until the planner writes plans this is the viewer
-   tests' FIXTURE plan (tests/web_plan_fixture.py: two IK solutions interpolated, not a
-   planned climb); its file name in the page says so.
+2. ``viewer_plan.png``: the plan given, at FRACTION of its duration (default 0.6). Without a
+   plan, the viewer tests' FIXTURE plan (tests/web_plan_fixture.py: two IK solutions
+   interpolated, not a planned climb), whose file name in the page says so.
 """
 
 from __future__ import annotations
@@ -59,15 +60,22 @@ def main() -> None:
         app.close()
         server.stop()
 
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "test-fixture-plan-not-planned.json"
-        save_plan(fixture_plan(scene, solver), path)
+    if len(sys.argv) > 1:
+        path = Path(sys.argv[1])
         timeline = Timeline(load_plan(path))
+    else:
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "test-fixture-plan-not-planned.json"
+            save_plan(fixture_plan(scene, solver), path)
+            timeline = Timeline(load_plan(path))
+    fraction = float(sys.argv[2]) if len(sys.argv) > 2 else 0.6
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     app = ViewerApp(server, scene, timeline=timeline, solver=solver, plan_name=path.name)
     try:
-        app.select_waypoint(5)  # mid-swing of the left foot
-        _shoot(server, out / "viewer_plan.png", ((-1.1, -1.6, 1.5), (0.25, 0.0, 1.0)))
+        app.select_waypoint(timeline.index_at(fraction * timeline.duration))
+        com = app.state().com
+        camera = (tuple(com + (-1.35, -1.6, 0.45)), tuple(com + (0.25, 0.0, 0.0)))
+        _shoot(server, out / "viewer_plan.png", camera)
     finally:
         app.close()
         server.stop()
