@@ -82,7 +82,7 @@ def run(*, repeats: int) -> None:
         "contacts",
         "lp (evaluate)",
         "lp (prepared)",
-        "lp (batch, per load)",
+        "lp (batch, mean per load)",
         "linprog baseline",
         "speed-up (prepared)",
         "HiGHS answers",
@@ -110,11 +110,12 @@ def run(*, repeats: int) -> None:
         )
         one_shot = _median_time(lambda c, s=contacts: evaluate(s, c, MASS), coms)
         prepared = _median_time(problem.solve, wrenches)
-        answers = problem.solve_many(wrenches)
-        exact_share = sum(a.exact for a in answers) / len(answers)
         batch_start = time.perf_counter()
-        ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).solve_many(wrenches)
+        answers = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).solve_many(
+            wrenches
+        )
         batch = (time.perf_counter() - batch_start) / len(wrenches)
+        exact_share = sum(a.exact for a in answers) / len(answers)
         baseline = _median_time(problem.solve_exact, wrenches[: max(repeats // 4, 1)])
         progress.log(f"{n} contacts: cone, hull, minkowski")
         cone = _median_time(lambda c, s=contacts: evaluate(s, c, MASS, method="cone"), coms)
