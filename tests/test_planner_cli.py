@@ -1,0 +1,114 @@
+"""rung plan and rung validate: bad arguments give clear errors (exit 2), and rung validate
+catches a plan edited to hold a colliding and an unstable waypoint (exit 1)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ik import StanceSolver
+from planner import Plan, PlanMove, Segment, Waypoint, plan_stance, save_plan
+from planner.constraint import HoldKinematics
+from planner.layout import StateLayout
+from planner.moves import _project_with_com
+from planner.validity import ValidityChecker
+from rung.cli import main
+from scenes.validation import to_table
+from stability import evaluate
+
+FOUR = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["plan", "--to-rung", "4", "--planner", "Dijkstra", "--out", "p.json"],
+         "expected one of RRTConnect"),
+        (["plan", "--to-rung", "40", "--out", "p.json"], "--to-rung = 40: expected a rung 1..12"),
+        (["plan", "--to", "left_hand=8,right_knee=3", "--out", "p.json"], "unknown limb"),
+        (["plan", "--to-rung", "4", "--set", "ladder.rung_spacing", "--out", "p.json"],
+         "ladder.rung_spacing"),
+        (["plan", "--to-rung", "4", "--from", "left_hand=99", "--out", "p.json"], "rung 99"),
+    ],
+)
+def test_bad_plan_arguments(tmp_path, monkeypatch, capsys, argv, words):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_bad_time_limit(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--to-rung", "4", "--time-limit", "-1", "--out", "p.json"])
+    assert info.value.code == 2
+    assert "--time-limit" in capsys.readouterr().err
+
+
+def test_validate_refuses_a_malformed_plan(tmp_path, capsys):
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps({"format": "rung.plan/1", "scene": {"name": "ladder_caged"}}))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "plan.json: mass" in err and "missing" in err
+
+
+def _waypoint(checker: ValidityChecker, q: np.ndarray, t: float) -> Waypoint:
+    metrics = checker.metrics(q)
+    return Waypoint(t=t, q=q, com=metrics.com, strength_ratio=metrics.strength_ratio,
+                    clearance=metrics.clearance, contacts=metrics.contacts)
+
+
+def test_validate_catches_a_colliding_and_an_unstable_waypoint(tmp_path, caged_scene, capsys):
+    scene = caged_scene
+    stance = scene.parse_stance(FOUR)
+    q = StanceSolver(scene).solve(stance).q
+    support = stance.with_hold("left_foot", None)
+    whitelist = scene.parse_stance("left_foot=2")
+    checker = ValidityChecker(scene, support, reference=q, whitelist=whitelist)
+    assert checker.is_valid(q)
+    # a colliding waypoint: the free shin into the rung above
+    colliding = q.copy()
+    colliding[scene.robot.joint_q_index("left_knee")] -= 0.3
+    assert scene.collisions(colliding, stance=stance)
+    # an unstable one: the CoM pulled 3 cm past the nearest edge of the three-point
+    # support's region, the three holds fixed
+    polygon, frame = checker.region.polygon, checker.region.frame
+    com = scene.center_of_mass(q)
+    slack = polygon.offsets - polygon.normals @ frame.project(com)[0]
+    edge = int(np.argmin(slack))
+    target = com[:2] + (slack[edge] + 0.03) * (polygon.normals[edge] @ frame.axes)[:2]
+    layout = StateLayout(scene, q)
+    kinematics = HoldKinematics(scene, layout, [limb for limb, _ in support.items()], q)
+    x = layout.from_configuration(q)
+    _project_with_com(kinematics, x, target, scene.model, scene.model.createData())
+    unstable = layout.to_configuration(x)
+    verdict = evaluate(scene.contacts(unstable, support), scene.center_of_mass(unstable),
+                       scene.robot.mass, effector_limits=scene.effector_limits(support))
+    assert not verdict.stable  # independent: the estimator itself
+    waypoints = [_waypoint(checker, q, 0.0), _waypoint(checker, q, 0.1),
+                 _waypoint(checker, q, 0.2), _waypoint(checker, q, 0.3)]
+    segment = Segment(kind="lift", moving_limb="left_foot", stance=0,
+                      support=plan_stance(support), whitelist=plan_stance(whitelist),
+                      effector_limits=checker.effector_limits, waypoints=tuple(waypoints))
+    plan = Plan(scene="ladder_caged", overrides=(), parameters=to_table(scene.config),
+                mass=scene.robot.mass, joint_names=scene.robot.joint_names,
+                stances=(plan_stance(stance),), segments=(segment,),
+                moves=(PlanMove("left_foot", 0, None, (0, 0), 0.0),))
+    good = save_plan(plan, tmp_path / "good.json")
+    assert main(["validate", str(good)]) == 0
+    assert "0 invalid" in capsys.readouterr().out
+    data = json.loads(good.read_text())
+    data["segments"][0]["waypoints"][1]["q"] = colliding.tolist()
+    data["segments"][0]["waypoints"][2]["q"] = unstable.tolist()
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(data))
+    assert main(["validate", str(edited)]) == 1
+    out = capsys.readouterr().out
+    assert "2 invalid" in out
+    assert "left_lower_leg / rung_3" in out
+    assert "lp strength ratio" in out

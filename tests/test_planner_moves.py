@@ -1,0 +1,104 @@
+"""One limb move on the default ladder, end to end, re-validated independently at every
+waypoint: collisions and lp stability recomputed from q, holds within 1 mm, waypoints at
+most 0.02 rad and 1 cm apart. Planning is slow: these tests are marked slow."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planner import (
+    ClimbPlanner,
+    MoveOptions,
+    MovePlanner,
+    build_plan,
+    load_plan,
+    save_plan,
+    seed_ompl,
+    validate_plan,
+)
+from scenes import OnRung
+from stability import evaluate
+
+START = "left_hand=4,right_hand=4,left_foot=ground,right_foot=ground"
+
+
+@pytest.fixture(scope="module")
+def foot_move(caged_scene):
+    seed_ompl(7)
+    planner = MovePlanner(caged_scene, MoveOptions())
+    stance = caged_scene.parse_stance(START)
+    q = planner.solver.solve(stance).q
+    result = planner.plan(q, stance, "left_foot", OnRung(1))
+    assert result.success, result.failure and result.failure.describe()
+    return q, stance, result
+
+
+@pytest.mark.slow
+def test_foot_move_segments(foot_move):
+    q, _, result = foot_move
+    kinds = [segment.kind for segment in result.segments]
+    assert kinds[-3:] == ["lift", "swing", "place"]
+    np.testing.assert_allclose(result.segments[0].path[0], q, atol=1e-9)
+    for first, second in itertools.pairwise(result.segments):
+        np.testing.assert_allclose(first.path[-1], second.path[0], atol=1e-9)
+    assert str(result.target) == "left_hand=4,right_hand=4,left_foot=1,right_foot=ground"
+
+
+@pytest.mark.slow
+def test_every_waypoint_is_valid_by_an_independent_check(caged_scene, foot_move):
+    scene = caged_scene
+    _, _, result = foot_move
+    robot = scene.robot
+    for segment in result.segments:
+        support = segment.support
+        allowed = scene.allowed_pairs(support) | (
+            scene.allowed_pairs(segment.whitelist) if segment.whitelist else frozenset())
+        holds = {limb: scene.frame_pose(segment.path[0], robot.limbs[limb].pad_frame)
+                 for limb, _ in support.items()}
+        previous = None
+        for q in segment.path:
+            # joint limits
+            assert np.all(q[7:] >= scene.model.lowerPositionLimit[7:] - 1e-9)
+            assert np.all(q[7:] <= scene.model.upperPositionLimit[7:] + 1e-9)
+            # holds within 1 mm and 0.01 rad of where the segment started
+            for limb, T0 in holds.items():
+                T = scene.frame_pose(q, robot.limbs[limb].pad_frame)
+                assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) <= 1e-3
+                assert np.linalg.norm(pin.log3(T0[:3, :3].T @ T[:3, :3])) <= 0.01
+            # collisions recomputed at margin 0
+            assert not [c for c in scene.collisions(q, allow=allowed) if c.distance < 0.0]
+            # lp stability from contacts extracted again
+            verdict = evaluate(scene.contacts(q, support), scene.center_of_mass(q), robot.mass,
+                               effector_limits=scene.effector_limits(support))
+            assert verdict.stable, verdict.strength_ratio
+            # dense: <= 0.02 rad per joint, <= 1 cm of base travel
+            if previous is not None:
+                assert np.max(np.abs(q[7:] - previous[7:])) <= 0.02 + 1e-9
+                assert np.linalg.norm(q[:3] - previous[:3]) <= 0.01 + 1e-9
+            previous = q
+    # the move's end holds the new stance: both feet and hands touch their holds
+    contacts = scene.contacts(result.end_q, result.target)
+    assert {c.effector for c in contacts} >= {"left_foot", "right_foot"}
+
+
+@pytest.mark.slow
+def test_one_move_plan_file_validates(caged_scene, tmp_path):
+    seed_ompl(7)
+    planner = ClimbPlanner(caged_scene)
+    goal = caged_scene.parse_stance("left_hand=4,right_hand=4,left_foot=1,right_foot=ground")
+    climb = planner.plan(goal, start=caged_scene.parse_stance(START))
+    assert climb.success, climb.failure_text()
+    assert len(climb.moves) == 1
+    plan = build_plan(caged_scene, climb, scene_name="ladder_caged")
+    path = save_plan(plan, tmp_path / "plan.json")
+    loaded = load_plan(path)
+    times = [w.t for _, _, w in loaded.waypoints()]
+    assert times[0] == 0.0 and all(b >= a for a, b in itertools.pairwise(times))
+    report = validate_plan(loaded, caged_scene)
+    assert report.valid, report.violations[:3]
+    assert report.max_hold_error <= 1e-3
+    assert report.max_strength_ratio <= 1.0
