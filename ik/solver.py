@@ -173,9 +173,11 @@ class StanceSolver:
         else:
             q = warm_start(self.scene, seed_q, targets.fingers)
         if not self.scene.is_collision_free(q, stance=stance):
-            # placo's collision constraint is local: it cannot pull a body back out
-            logger.warning("stance %s: the %s start is in collision; the result may stay so",
-                           stance, "given" if seed_q is not None else "heuristic")
+            # placo's collision constraint is local: it cannot pull a body back out. A warm
+            # start routinely touches the hold a moving limb leaves (no longer whitelisted).
+            level = logging.INFO if seed_q is not None else logging.WARNING
+            logger.log(level, "stance %s: the %s start is in collision; the result may stay so",
+                       stance, "given" if seed_q is not None else "heuristic")
         try:
             problem = call_placo(
                 lambda: PlacoProblem(self.placo, stance, targets.pads, q, self.frame,
