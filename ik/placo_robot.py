@@ -20,6 +20,7 @@ import pinocchio as pin
 import placo
 
 from ik.errors import IKSolverError
+from ik.placo_errors import classify
 from scenes import Scene, Stance, cylinders_to_capsules
 from scenes.collision import boxes_overlap, local_half_extents
 
@@ -62,7 +63,9 @@ class PlacoRobot:
                 with _captured_stderr():
                     self.robot = placo.RobotWrapper(str(path), 0, "")
             except RuntimeError as error:
-                raise IKSolverError(f"placo cannot load the robot {path.name}: {error}") from error
+                failure = classify(error)
+                raise IKSolverError(
+                    f"placo cannot load the robot {path.name}: {failure.message}") from error
         names = tuple(self.robot.model.names[2:])
         if names != scene.robot.joint_names:
             raise IKSolverError(
