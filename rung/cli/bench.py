@@ -12,6 +12,7 @@ BENCHMARKS = {
     "stability": "rung.bench.stability",
     "scene": "rung.bench.scene",
     "ik": "rung.bench.ik",
+    "plan": "rung.bench.plan",
 }
 
 #: Most queries per measurement (200 is the default; a million already takes minutes).

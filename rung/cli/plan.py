@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 
 from rung.cli.arguments import bounded_float, bounded_int
@@ -90,6 +91,10 @@ def run(args: argparse.Namespace) -> int:
         move=MoveOptions(motion=MotionOptions(planner=args.planner,
                                               time_limit=args.time_limit)),
     )
+    if not args.verbose:
+        # each goal IK is warm-started from a pose whose moving limb still touches its old
+        # hold, on purpose: the IK's warning about that start is noise here
+        logging.getLogger("ik.solver").setLevel(logging.ERROR)
     err = Console(stderr=True)
     progress = Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
                         console=err, transient=False)
