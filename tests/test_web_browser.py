@@ -133,7 +133,8 @@ def test_page_renders_the_robot_and_the_ladder(caged_scene, solver, server, tmp_
     assert 2000 < changed.sum() < 0.5 * changed.size
 
 
-def test_next_candidate_button_changes_the_page_and_the_server(caged_scene, solver, server):
+def test_candidate_stepper_and_stance_dropdowns_change_the_page_and_the_server(
+        caged_scene, solver, server):
     from web.server import ViewerApp
 
     app = ViewerApp(server, caged_scene, solver=solver, candidates=4)
@@ -147,6 +148,19 @@ def test_next_candidate_button_changes_the_page_and_the_server(caged_scene, solv
             state = app.state()
             assert state.candidate_index == 1
             np.testing.assert_allclose(state.q, app.candidates[1].q)
+            _wait_for(lambda: _verdict_text(page, "lp") == app.state().verdicts["lp"])
+
+            # a three-point stance chosen in the page: left foot free, then Solve
+            four_point = app.state().verdicts["lp"]
+            select_id = page.locator("label:text-is('left foot')").get_attribute("for")
+            page.locator(f"[id='{select_id}']").click()
+            page.get_by_role("option", name="free", exact=True).click()
+            page.get_by_role("button", name="Solve").click()
+            stance = "left_hand=6,right_hand=6,right_foot=2"
+            page.get_by_text(f"candidate 1 of 4: {stance}").first.wait_for(timeout=TIMEOUT)
+            state = app.state()
+            assert state.stance == stance and state.candidate_index == 0
+            assert state.verdicts["lp"] != four_point
             _wait_for(lambda: _verdict_text(page, "lp") == app.state().verdicts["lp"])
     finally:
         app.close()
