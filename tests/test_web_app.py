@@ -47,7 +47,7 @@ def plan_file(caged_scene, solver, tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture()
 def server():
     import viser
 
