@@ -81,7 +81,7 @@ def _configuration(scene: Scene, data: dict) -> np.ndarray:
         joints = data["joints"]
         if not isinstance(joints, dict):
             raise PoseFileError.for_field(
-                "joints", _kind(joints), "an object of joint name -> value [rad]"
+                "joints", joints, "an object of joint name -> value [rad]"
             )
         values = {
             name: _number(f"joints.{name}", value) for name, value in joints.items()

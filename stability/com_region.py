@@ -23,7 +23,7 @@ from stability.contact_set import ContactSet
 from stability.errors import StabilityError, StabilityInputError
 from stability.lp import ForceLimitedProblem, consistent, independent_rows
 from stability.polygon import GEOMETRY_TOLERANCE, ConvexPolygon, PlaneFrame
-from stability.validation import positive, vector, whole
+from stability.validation import positive, robot_mass, vector, whole
 from stability.wrench import DEFAULT_GRAVITY, skew
 
 logger = logging.getLogger(__name__)
@@ -147,7 +147,7 @@ def com_region(
     contact_set = ContactSet.build(
         contacts, effector_limits, edges, allow_unused_limits=allow_unused_limits
     )
-    mass = positive("mass", mass)
+    mass = robot_mass("mass", mass)
     gravity = vector("gravity", gravity)
     if np.linalg.norm(gravity) == 0.0:
         raise StabilityInputError("gravity must be non-zero to define a CoM region, got 0")

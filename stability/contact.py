@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stability.errors import StabilityInputError
-from stability.validation import non_negative, positive, vector
+from stability.validation import friction_coefficient, point, positive, vector
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,7 +32,7 @@ class Contact:
     effector: str
 
     def __post_init__(self) -> None:
-        position = vector("Contact.position", self.position)
+        position = point("Contact.position", self.position)
         normal = vector("Contact.normal", self.normal)
         length = float(np.linalg.norm(normal))
         if length < 1e-9:
@@ -47,7 +47,7 @@ class Contact:
             )
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "normal", normal)
-        object.__setattr__(self, "mu", non_negative("Contact.mu", self.mu))
+        object.__setattr__(self, "mu", friction_coefficient("Contact.mu", self.mu))
         object.__setattr__(self, "max_force", positive("Contact.max_force", self.max_force))
 
     def to_dict(self) -> dict:

@@ -22,13 +22,23 @@ from stability.wrench import cross
 #: Smallest number of pyramid sides that encloses a volume.
 MIN_EDGES = 3
 
+#: Most pyramid sides: 64 sides follow the friction cone within 0.2 % (cos(pi / 64)), and the
+#: problem grows with every side.
+MAX_EDGES = 64
+
 
 def check_edges(edges) -> int:
-    """Return ``edges`` as an int >= 3, or raise :class:`StabilityInputError`."""
-    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < MIN_EDGES:
-        raise StabilityInputError(
-            f"edges (sides of the friction pyramid) must be an integer >= {MIN_EDGES}, "
-            f"got {edges!r}"
+    """Return ``edges`` as an int in [3, 64], or raise :class:`StabilityInputError`."""
+    if (
+        isinstance(edges, bool)
+        or not isinstance(edges, (int, np.integer))
+        or not MIN_EDGES <= edges <= MAX_EDGES
+    ):
+        raise StabilityInputError.for_field(
+            "edges",
+            edges,
+            f"an integer in [{MIN_EDGES}, {MAX_EDGES}] (sides of the friction pyramid; "
+            f"{MAX_EDGES} follow the cone within 0.2 %)",
         )
     return int(edges)
 

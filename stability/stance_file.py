@@ -40,7 +40,7 @@ from stability.contact_set import ContactSet, unknown_effector
 from stability.errors import StabilityInputError
 from stability.evaluate import evaluate
 from stability.json_file import read_json
-from stability.validation import positive, vector
+from stability.validation import point, robot_mass, vector
 from stability.verdict import Verdict
 from stability.wrench import DEFAULT_GRAVITY
 
@@ -81,8 +81,8 @@ class StanceFile:
         """Validate with the checks ``evaluate`` applies, storing arrays and numbers."""
         set_ = object.__setattr__
         set_(self, "contacts", tuple(self.contacts))
-        set_(self, "com", vector("com", self.com))
-        set_(self, "mass", positive("mass", self.mass))
+        set_(self, "com", point("com", self.com))
+        set_(self, "mass", robot_mass("mass", self.mass))
         set_(self, "gravity", vector("gravity", self.gravity))
         for name, size in (("com_acceleration", 3), ("angular_momentum_rate", 3),
                            ("external_wrench", 6)):

@@ -39,14 +39,14 @@ __all__ = [
     "MAX_MASS",
     "MAX_POSITION",
     "field_message",
-    "friction",
-    "mass",
+    "friction_coefficient",
     "non_negative",
-    "position",
+    "point",
     "positive",
     "real",
     "relocated",
     "require",
+    "robot_mass",
     "vector",
     "whole",
 ]
@@ -170,7 +170,7 @@ def whole(
     return int(value)
 
 
-def mass(name: str, value, *, error: type[InputError] = StabilityInputError) -> float:
+def robot_mass(name: str, value, *, error: type[InputError] = StabilityInputError) -> float:
     """A robot mass [kg]: > 0 and at most :data:`MAX_MASS`."""
     number = positive(name, value, error=error)
     if number > MAX_MASS:
@@ -181,12 +181,14 @@ def mass(name: str, value, *, error: type[InputError] = StabilityInputError) -> 
     return number
 
 
-def position(name: str, value, *, error: type[InputError] = StabilityInputError) -> np.ndarray:
+def point(name: str, value, *, error: type[InputError] = StabilityInputError) -> np.ndarray:
     """A point [m], shape (3,), every coordinate within +-:data:`MAX_POSITION`."""
     return vector(name, value, bound=MAX_POSITION, unit="m", error=error)
 
 
-def friction(name: str, value, *, error: type[InputError] = StabilityInputError) -> float:
+def friction_coefficient(
+    name: str, value, *, error: type[InputError] = StabilityInputError
+) -> float:
     """A Coulomb friction coefficient [-]: >= 0 and at most :data:`MAX_FRICTION`."""
     number = non_negative(name, value, error=error)
     if number > MAX_FRICTION:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stability.validation import positive, vector
+from stability.validation import point, robot_mass, vector
 
 #: Standard gravity, the one value of g in the whole project (CGPM 1901) [m/s^2].
 STANDARD_GRAVITY = 9.80665
@@ -65,8 +65,8 @@ def disturbance_wrench(
         angular_momentum_rate: Rate of the angular momentum about the CoM, shape (3,) [N m].
         external_wrench: External (force, moment about the CoM), shape (6,) [N, N m].
     """
-    com = vector("com", com)
-    mass = positive("mass", mass)
+    com = point("com", com)
+    mass = robot_mass("mass", mass)
     reference = vector("reference", reference)
     force = mass * vector("gravity", gravity)
     moment = np.zeros(3)

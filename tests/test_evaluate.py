@@ -298,7 +298,7 @@ def test_unknown_method_lists_the_valid_ones():
         ({"mass": float("nan")}, "mass.*finite"),
         ({"com": [0, 0]}, r"com.*shape \(3,\)"),
         ({"gravity": [0, 0, float("inf")]}, "gravity.*finite"),
-        ({"edges": 2}, "edges .* must be an integer >= 3"),
+        ({"edges": 2}, r"edges = 2: expected an integer in \[3, 64\]"),
         ({"effector_limits": {"left_hand": -1.0}}, r"effector_limits\['left_hand'\].*> 0"),
         ({"effector_limits": [1.0]}, "effector_limits must map effector names"),
         ({"effector_limits": {"left_hnd": 50.0}}, "did you mean 'left_hand'"),

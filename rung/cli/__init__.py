@@ -20,6 +20,7 @@ import argparse
 import importlib
 import logging
 import sys
+import traceback
 from collections.abc import Callable
 
 from rung import __version__
@@ -95,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         kind = "failed" if own else f"internal error ({type(error).__name__})"
         print(f"rung {args.command}: {kind}: {error}", file=sys.stderr)
         if args.verbose:
-            logging.getLogger("rung").exception("traceback")
+            traceback.print_exc(file=sys.stderr)
         else:
             print("(run with -v for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
