@@ -429,7 +429,8 @@ class ForceLimitedProblem:
         if gain <= 0.0:
             return 0.0
         z = x[6:].clip(min=0.0)
-        deficit = self._edge_rows @ np.concatenate([y, z])
+        # With the unclipped z the deficit can only be larger (cover >= 0): conservative.
+        deficit = self._edge_rows @ x
         slack = 1e-12 * (1.0 + float(np.abs(y).max()))
         short = deficit > slack
         if short.any():
