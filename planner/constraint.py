@@ -1,7 +1,8 @@
 """The holds as an equality constraint on the planning state, for OMPL's constrained planners.
 
-For every holding pad, 6 rows: the pad's position error to its hold pose [m] and the rotation
-vector of its orientation error, ``log3(R_hold^T R_pad)`` [rad]. Residual and Jacobian come
+For every holding pad, 6 rows: ``log6(T_hold^-1 T_pad)``, the twist from the hold's pose to
+the pad's (its rotation part is the rotation vector of the orientation error [rad], its
+linear part the position error to first order [m]). Residual and Jacobian come
 from one pinocchio kinematics pass (:func:`pinocchio.computeJointJacobians`), and only the
 columns of the planning state are kept (base and body joints: the fingers stay fixed).
 
@@ -26,8 +27,9 @@ from scenes import Scene
 
 logger = logging.getLogger(__name__)
 
-#: Residual norm at which a projection has converged [m and rad mixed, per row].
-PROJECTION_TOLERANCE = 1e-6
+#: Largest residual entry at which a projection has converged [m or rad] (the holds are
+#: checked to 1 mm and 0.01 rad).
+PROJECTION_TOLERANCE = 1e-5
 #: Gauss-Newton iterations before a projection gives up.
 PROJECTION_ITERATIONS = 30
 #: Damping of the Gauss-Newton normal equations [-].
@@ -60,6 +62,7 @@ class HoldKinematics:
         reference = scene.robot.check_configuration(reference)
         pin.framesForwardKinematics(self.model, self.data, reference)
         self.targets = [self.data.oMf[f].copy() for f in self.frames]
+        self._inverse_targets = [target.inverse() for target in self.targets]
         self.rows = 6 * len(limbs)
         self._x: np.ndarray | None = None
         self._residual = np.zeros(self.rows)
@@ -67,10 +70,15 @@ class HoldKinematics:
         self._full = np.zeros((self.rows, self.model.nv))
         # a chain's Jacobian is non-zero only on its joints' columns: keep the state's
         self._columns = layout.v_index
+        # bounds of the whole state vector: the base is unbounded, joints within limits
+        self._lower = np.concatenate([np.full(layout.offset, -np.inf), layout.joint_lower])
+        self._upper = np.concatenate([np.full(layout.offset, np.inf), layout.joint_upper])
+        self._all_free = np.ones(layout.dimension, dtype=bool)
 
     def retarget(self, index: int, placement: pin.SE3) -> None:
         """Set the hold pose of the ``index``-th limb (T_world_pad as a pinocchio SE3)."""
         self.targets[index] = placement.copy()
+        self._inverse_targets[index] = placement.inverse()
         self._x = None  # cached residual and Jacobian belong to the old targets
 
     def _configuration(self, x: np.ndarray) -> np.ndarray:
@@ -82,10 +90,9 @@ class HoldKinematics:
         pin.forwardKinematics(model, data, self._configuration(x))
         residual = self._residual
         k = 0
-        for frame, target in zip(self.frames, self.targets, strict=True):
-            pose = pin.updateFramePlacement(model, data, frame)
-            residual[k: k + 3] = pose.translation - target.translation
-            residual[k + 3: k + 6] = pin.log3(target.rotation.T @ pose.rotation)
+        for frame, inverse in zip(self.frames, self._inverse_targets, strict=True):
+            error = inverse * pin.updateFramePlacement(model, data, frame)
+            residual[k: k + 6] = pin.log6(error).vector
             k += 6
         self._x = None  # the Jacobian buffer no longer matches
         return residual
@@ -99,16 +106,14 @@ class HoldKinematics:
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, self._configuration(x))
         residual, full = self._residual, self._full
-        for k, (frame, target) in enumerate(zip(self.frames, self.targets, strict=True)):
-            pose = pin.updateFramePlacement(model, data, frame)
-            error_rotation = target.rotation.T @ pose.rotation
-            residual[6 * k: 6 * k + 3] = pose.translation - target.translation
-            residual[6 * k + 3: 6 * k + 6] = pin.log3(error_rotation)
-            J = pin.getFrameJacobian(model, data, frame, pin.LOCAL)
-            # world velocity of the pad origin = R_pad v_local; the error's body rate is the
-            # pad's local angular velocity, mapped by log3's Jacobian
-            full[6 * k: 6 * k + 3] = pose.rotation @ J[:3]
-            full[6 * k + 3: 6 * k + 6] = pin.Jlog3(error_rotation) @ J[3:]
+        k = 0
+        for frame, inverse in zip(self.frames, self._inverse_targets, strict=True):
+            error = inverse * pin.updateFramePlacement(model, data, frame)
+            residual[k: k + 6] = pin.log6(error).vector
+            # d log6(T_hold^-1 T_pad) = Jlog6 J_local: the pad's local twist, mapped
+            full[k: k + 6] = pin.Jlog6(error) @ pin.getFrameJacobian(model, data, frame,
+                                                                    pin.LOCAL)
+            k += 6
         # v = M dx: base linear velocity in the base frame, angular through exp3's Jacobian
         jacobian = self._jacobian
         R_base = layout.R_reference @ pin.exp3(x[3:6])
@@ -126,32 +131,30 @@ class HoldKinematics:
         refreshed when it stops; joints are clamped to their limits, and a joint on a limit
         whose step points outward is frozen for the rest of the projection.
         """
-        layout = self.layout
-        lower, upper = layout.joint_lower, layout.joint_upper
-        offset = layout.offset
-        joints = x[offset:]
-        np.clip(joints, lower, upper, out=joints)
+        lower, upper = self._lower, self._upper
+        np.clip(x, lower, upper, out=x)
         residual = self.residual(x)
         error = float(np.abs(residual).max())
         if error <= PROJECTION_TOLERANCE:
             return True
-        free = np.ones(layout.dimension, dtype=bool)
+        free = self._all_free
         solver = None
         for _ in range(PROJECTION_ITERATIONS):
             if solver is None:
                 _, jacobian = self.evaluate(x)
                 solver = _StepSolver(jacobian, free)
             step = solver.step(residual)
-            joint_step = step[offset:]
-            blocked = (((joints <= lower) & (joint_step < 0.0))
-                       | ((joints >= upper) & (joint_step > 0.0))) & free[offset:]
-            if blocked.any():
-                free[offset:] &= ~blocked
-                _, jacobian = self.evaluate(x)
-                solver = _StepSolver(jacobian, free)
-                step = solver.step(residual)
-            x += step
-            np.clip(joints, lower, upper, out=joints)
+            trial = x + step
+            if (trial < lower).any() or (trial > upper).any():
+                # joints on a limit whose step points outward stay there from now on
+                blocked = ((x <= lower) & (step < 0.0)) | ((x >= upper) & (step > 0.0))
+                if (blocked & free).any():
+                    free = free & ~blocked
+                    _, jacobian = self.evaluate(x)
+                    solver = _StepSolver(jacobian, free)
+                    trial = x + solver.step(residual)
+                np.clip(trial, lower, upper, out=trial)
+            x[:] = trial
             residual = self.residual(x)
             previous, error = error, float(np.abs(residual).max())
             if error <= PROJECTION_TOLERANCE:

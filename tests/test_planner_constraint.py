@@ -72,10 +72,13 @@ def test_residual_matches_the_pad_poses(kinematics, caged_scene, pose):
     for k, limb in enumerate(HOLDING):
         frame = caged_scene.robot.limbs[limb].pad_frame
         T_ref, T = caged_scene.frame_pose(pose, frame), caged_scene.frame_pose(q, frame)
-        np.testing.assert_allclose(residual[6 * k: 6 * k + 3], T[:3, 3] - T_ref[:3, 3],
-                                   atol=1e-12)
-        np.testing.assert_allclose(residual[6 * k + 3: 6 * k + 6],
-                                   pin.log3(T_ref[:3, :3].T @ T[:3, :3]), atol=1e-10)
+        relative = np.linalg.inv(T_ref) @ T  # the pad in the hold's frame, by numpy
+        rows = residual[6 * k: 6 * k + 6]
+        # the rotation rows are the rotation vector of the orientation error ...
+        np.testing.assert_allclose(rows[3:], pin.log3(relative[:3, :3]), atol=1e-10)
+        # ... and the linear rows map back to the relative translation through exp6
+        np.testing.assert_allclose(pin.exp6(pin.Motion(rows)).homogeneous, relative,
+                                   atol=1e-10)
 
 
 def test_projection_lands_on_the_holds_within_limits(kinematics, caged_scene, pose):

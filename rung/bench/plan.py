@@ -117,9 +117,14 @@ def micro(repeats: int = 300) -> dict:
     converged = sum(kinematics.project(x.copy()) for x in starts)
     projection = (time.process_time() - began) / repeats
     result = {"projection_us": 1e6 * projection, "projection_converged": converged / repeats}
+    projected = []
+    for x in starts:
+        x = x.copy()
+        kinematics.project(x)
+        projected.append(layout.to_configuration(x))
     for method in ("region", "lp"):
         checker = ValidityChecker(scene, support, reference=q, method=method)
-        states = [layout.to_configuration(x) for x in starts[:repeats]]
+        states = projected
         began = time.process_time()
         for state in states:
             checker.is_valid(state)
