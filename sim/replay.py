@@ -8,9 +8,9 @@ actuated: only the contacts hold and move it.
 
 Fingers: a hand that leaves its hold opens its fingers (to their lower limits) first, while
 the arm holds the segment's first waypoint for ``finger_time``; a hand that arrives closes
-them (the servo squeeze: ``finger_squeeze`` beyond the plan's grasp, at the finger torque
-limit) for ``finger_time`` before the next segment loads it. Those pauses are inserted into
-the plan's clock; the plan's ``t`` is kept beside the replay's.
+them onto the plan's grasp (the IK's finger bisection; ``grasp_squeeze`` past it, at the
+finger torque limit, when set) for ``finger_time`` before the next segment loads it. Those
+pauses are inserted into the plan's clock; the plan's ``t`` is kept beside the replay's.
 
 At every sample (``sample_every`` physics steps) the replay reads the engine's contacts,
 turns them into ``stability.Contact``s and evaluates them with ``lp`` at the simulated CoM
@@ -70,6 +70,12 @@ class ReplaySettings:
             the plan's clock starts [s].
         finger_time: A hand's fingers open (before it leaves its hold) or close (after it
             arrives) while the arm holds still, this long [s].
+        grasp_squeeze: Holding fingers are driven this far past the plan's grasp (the IK's
+            finger bisection to contact) [rad]. 0 holds the grasp, pressing only when the
+            hand is loaded (lp's model: each phalanx up to tau_f / L_f); a squeeze presses at
+            the torque limit from the start, internal forces lp does not model (measured:
+            0.5 rad let the fixture's pads creep 5 mm and the planner's first move slip at
+            0.5 s; with 0 they stayed within 2 mm and the move was made).
         final_hold: The last waypoint is held this long after the plan ends, and the final
             stance must hold [s].
         joint_error_limit: Largest tracking error of a body joint [rad] (fingers are driven
@@ -83,6 +89,7 @@ class ReplaySettings:
     physics: SimSettings = field(default_factory=SimSettings)
     settle_time: float = 0.2
     finger_time: float = 0.3
+    grasp_squeeze: float = 0.0
     final_hold: float = 1.0
     joint_error_limit: float = 0.2
     base_angle_limit: float = 0.1
@@ -93,13 +100,13 @@ class ReplaySettings:
         if not isinstance(self.physics, SimSettings):
             raise ReplayInputError.for_field("physics", self.physics, "a SimSettings")
         for name in ("settle_time", "finger_time", "final_hold", "tracking_after",
-                     "after_failure"):
+                     "after_failure", "grasp_squeeze"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                 math.isfinite(value) and value >= 0
             ):
                 raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
-                                                 "a finite number >= 0 [s]")
+                                                 "a finite number >= 0 [s or rad]")
         for name in ("joint_error_limit", "base_angle_limit"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -111,6 +118,7 @@ class ReplaySettings:
             "physics": self.physics.to_dict(),
             "settle_time": self.settle_time,
             "finger_time": self.finger_time,
+            "grasp_squeeze": self.grasp_squeeze,
             "final_hold": self.final_hold,
             "joint_error_limit": self.joint_error_limit,
             "base_angle_limit": self.base_angle_limit,
@@ -130,8 +138,8 @@ class ReplaySettings:
              "contacts settle after release before the plan's clock starts"),
             ("finger_time", f"{self.finger_time:g} s",
              "fingers open or close while the arm holds still"),
-            ("finger_squeeze", f"{p.finger_squeeze:g} rad",
-             "closing fingers driven past the grasp press up to their torque"),
+            ("grasp_squeeze", f"{self.grasp_squeeze:g} rad",
+             "holding fingers driven past the plan's grasp (0: hold it; lp's model)"),
             ("final_hold", f"{self.final_hold:g} s", "the final stance must hold this long"),
             ("sample_every", f"{p.sample_every} steps", "contacts, lp and errors sampled"),
             ("lost_after", f"{p.lost_after:g} s",
@@ -788,11 +796,9 @@ class _Runner:
         self.q_index = {name: 7 + k for k, name in enumerate(plan.joint_names)}
         # the plan's q in the scene's pinocchio layout
         self.to_scene = np.array(list(range(7)) + [self.q_index[n] for n in robot.joint_names])
-        start_hands = tuple(h for h, mode in self.timeline.phases[0].hands.items()
-                            if mode == "hold")
         self.simulation = Simulation(scene, q0[self.to_scene], settings=settings.physics,
                                      gui=gui, finger_torque=torque,
-                                     closing_limbs=start_hands)
+                                     closing_limbs=())
         self.recorder = None
         try:
             sim = self.simulation
@@ -845,7 +851,7 @@ class _Runner:
         q, rate, plan_t = self.timeline.sample(t)
         targets = q[self.servo_plan].copy()
         velocities = rate[self.servo_plan].copy()
-        squeeze = self.settings.physics.finger_squeeze
+        squeeze = self.settings.grasp_squeeze
         for hand, slots in self.finger_slots.items():
             if not len(slots):
                 continue

@@ -1,0 +1,164 @@
+"""``rung bench replay``: the replay's real-time factor, and planned climbs replayed in physics.
+
+1. Real-time factor at 1 ms steps: the FIXTURE foot move (``sim.replay_fixture``, one hand-built
+   move, not a planner's output) replayed in full, against the bare physics (the same pose
+   held with ``stepSimulation`` alone for as many steps): simulated seconds per wall second,
+   and the share of the replay's own work (servo targets, samples, online ``lp``).
+2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
+   (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
+   25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
+   to both feet on rung 4 with ``planner.ClimbPlanner`` and replayed at the robot file's finger
+   torque. Every move that fails in physics is listed with its predicted strength ratio (the
+   plan's, and recomputed from the plan's contacts) and the measured one, so the gap between
+   plan and physics is measured. At most :data:`MAX_VARIANTS` variants.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+#: Most climb variants (each is a planning run of tens of seconds and a replay of minutes).
+MAX_VARIANTS = 20
+#: Seed of the variants' draws.
+SEED = 7
+#: The climbs' goal: both feet on this rung.
+GOAL_RUNG = 4
+#: Ranges of the variants: (override key, low, high) [m].
+RANGES = (
+    ("ladder.rung_spacing", 0.25, 0.36),
+    ("ladder.rung_diameter", 0.025, 0.045),
+    ("cage.clearance", 0.69, 0.76),
+    ("cage.start_height", 2.0, 2.4),
+)
+
+
+def variants(count: int) -> list[tuple[str, ...]]:
+    """``count`` override sets: the default ladder, then seeded draws within :data:`RANGES`."""
+    rng = np.random.default_rng(SEED)
+    result: list[tuple[str, ...]] = [()]
+    while len(result) < count:
+        result.append(tuple(f"{key}={rng.uniform(low, high):.3f}" for key, low, high in RANGES))
+    return result[:count]
+
+
+def _ratio(value) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return "inf" if math.isinf(value) else f"{value:.3f}"
+
+
+def _bare_physics_rate(scene, q, steps: int, settings) -> float:
+    """Simulated seconds per wall second of ``stepSimulation`` alone, the pose held."""
+    from sim.physics import Simulation
+
+    with Simulation(scene, q, settings=settings) as simulation:
+        simulation.step(int(settings.pin_time / settings.time_step))
+        simulation.release()
+        start = time.perf_counter()
+        simulation.step(steps)
+        wall = time.perf_counter() - start
+    return steps * settings.time_step / wall
+
+
+def run(*, repeats: int) -> None:
+    from rich.console import Console
+
+    from rung.cli.common import add_row, import_quietly, table
+
+    import_quietly("pybullet")
+    from sim.replay import ReplaySettings, replay, scene_of_plan
+    from sim.replay_fixture import foot_move_plan
+
+    console = Console(width=170)
+    status = Console(stderr=True)
+    settings = ReplaySettings()
+    physics = settings.physics
+
+    status.print("replay bench: building the fixture plan")
+    fixture = foot_move_plan()
+    scene = scene_of_plan(fixture)
+    status.print("replay bench: replaying the fixture plan")
+    result = replay(scene, fixture, settings=settings)
+    steps = result.steps
+    bare = _bare_physics_rate(scene, fixture.segments[0].waypoints[0].q, steps, physics)
+    rtf = table(
+        f"real-time factor at {physics.time_step * 1e3:g} ms steps, {physics.solver_iterations} "
+        "solver iterations (simulated s per wall s; FIXTURE foot move)",
+        ("plan", "outcome", "steps", "simulated [s]", "wall [s]", "replay RTF",
+         "bare physics RTF", "replay's own share"),
+        right=("steps", "simulated [s]", "wall [s]", "replay RTF", "bare physics RTF",
+               "replay's own share"),
+    )
+    own = 1.0 - result.real_time_factor / bare if bare > 0 else math.nan
+    add_row(rtf, "fixture: left foot rung 1 -> 2", "completed" if result.completed else
+            result.reason[:50], steps, f"{steps * physics.time_step:.2f}",
+            f"{result.wall_time:.1f}", f"{result.real_time_factor:.2f}", f"{bare:.2f}",
+            f"{100 * own:.0f} %")
+    console.print(rtf)
+
+    count = max(1, min(int(repeats), MAX_VARIANTS))
+    try:
+        from planner import ClimbPlanner
+        from planner.assemble import build_plan
+    except ImportError as error:  # the planner's modules are not there yet
+        console.print(f"planned climbs: the planner is not available ({error})", markup=False)
+        return
+    from scenes import Scene
+
+    climbs = table(
+        f"planned climbs from the ground to feet on rung {GOAL_RUNG}, replayed "
+        f"({count} variants, seed {SEED})",
+        ("variant", "planned", "moves", "plan [s]", "planning [s]", "completed",
+         "moves completed", "worst predicted", "worst measured", "replay wall [s]", "outcome"),
+        right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
+               "worst measured", "replay wall [s]"),
+    )
+    failures = table(
+        "moves that failed in physics: predicted (plan) vs measured (engine) strength ratio",
+        ("variant", "move", "limb", "predicted", "recomputed", "measured", "failure"),
+        right=("move", "predicted", "recomputed", "measured"),
+    )
+    planned = completed = 0
+    for index, overrides in enumerate(variants(count)):
+        label = "default" if not overrides else f"v{index}"
+        status.print(f"replay bench: planning {label} {' '.join(overrides)}")
+        variant = Scene.load("ladder_caged", overrides=list(overrides))
+        began = time.perf_counter()
+        try:
+            climb = ClimbPlanner(variant).plan(GOAL_RUNG)
+        except Exception as error:  # a planner failure is a row, not the end of the bench
+            add_row(climbs, label, "error", "-", "-", f"{time.perf_counter() - began:.1f}", "-",
+                    "-", "-", "-", "-", str(error)[:60])
+            continue
+        planning = time.perf_counter() - began
+        if not climb.success:
+            add_row(climbs, label, "no", len(climb.moves), "-", f"{planning:.1f}", "-", "-",
+                    "-", "-", "-", (climb.failure_text() or "")[:60])
+            continue
+        planned += 1
+        plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
+        status.print(f"replay bench: replaying {label} ({plan.duration:.1f} s of plan)")
+        outcome = replay(variant, plan, settings=settings)
+        completed += outcome.completed
+        done = sum(m.status == "completed" for m in outcome.moves)
+        measured = [m.measured_ratio for m in outcome.moves if not math.isnan(m.measured_ratio)]
+        add_row(climbs, label, "yes", len(outcome.moves), f"{plan.duration:.1f}",
+                f"{planning:.1f}", "yes" if outcome.completed else "no",
+                f"{done}/{len(outcome.moves)}",
+                _ratio(max(m.predicted_ratio for m in outcome.moves)),
+                _ratio(max(measured) if measured else math.nan), f"{outcome.wall_time:.0f}",
+                outcome.reason[:70])
+        for move in outcome.moves:
+            if move.status == "failed":
+                add_row(failures, label, move.index, move.limb or "-",
+                        _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
+                        _ratio(move.measured_ratio),
+                        "" if move.failure is None else move.failure.reason[:90])
+    console.print(climbs)
+    console.print(failures)
+    rate = f"{100 * completed / planned:.0f} %" if planned else "-"
+    console.print(f"completion in physics: {completed}/{planned} planned climbs ({rate}); "
+                  f"{planned}/{count} variants planned", markup=False)
