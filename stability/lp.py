@@ -130,7 +130,8 @@ class ForceLimitedProblem:
     Holds a daqp workspace (mutable, not thread-safe): a planner keeps one per stance and calls
     :meth:`solve` (or :meth:`solve_many`) for each disturbance. With ``capped=False`` it is the
     classic unbounded cone test: ``strength_ratio`` is 0 when the wrench is in the cone of the
-    contacts' pyramids, ``inf`` otherwise.
+    contacts' pyramids, ``inf`` otherwise (internally each contact is bounded by
+    :data:`UNSUPPORTABLE_RATIO` times the load, whatever its cap).
 
     Args:
         contact_set: The stance's contacts.
@@ -242,7 +243,10 @@ class ForceLimitedProblem:
         owner = self._owner
         # Caps the solver sees: (P / cap) * (edge sums) <= s, for caps below UNBOUNDED_CAP
         # loads, as dual rows G_k . y - sum_caps coef z_cap <= 0 (one z per kept cap).
-        contact_coef = load / self.contact_set.max_force
+        if self.capped:
+            contact_coef = load / self.contact_set.max_force
+        else:  # the cone ignores the caps: bound each contact by the load instead
+            contact_coef = np.ones(len(self.contact_set))
         kept = contact_coef >= 1.0 / UNBOUNDED_CAP
         kc = int(kept.sum())
         self._kept_contacts = np.flatnonzero(kept)

@@ -409,3 +409,20 @@ def test_unused_limits_need_an_explicit_opt_in():
                        allow_unused_limits=True)
     used = evaluate(contacts, [0, 0.1, 0.9], MASS, effector_limits={"left_foot": 600.0})
     assert allowed.strength_ratio == pytest.approx(used.strength_ratio, rel=1e-9)
+
+
+def test_cone_ignores_the_caps():
+    """The cone answers the same whatever the caps (1 mN to 1e7 N), as the reference's
+    feasibility does; lp's ratio scales inversely with them."""
+    rng = np.random.default_rng(31)
+    for _ in range(10):
+        contacts, com = balanced_stance(rng, 4)
+        supported = np.isfinite(reference_ratio(contacts, com, MASS))
+        ratios = []
+        for scale in (1e-5, 1.0, 1e5):
+            scaled = [Contact(c.position, c.normal, c.mu, c.max_force * scale, c.effector)
+                      for c in contacts]
+            assert evaluate(scaled, com, MASS, method="cone").stable == supported
+            ratios.append(evaluate(scaled, com, MASS).strength_ratio)
+        if supported:
+            assert ratios[0] == pytest.approx(ratios[1] * 1e5, rel=1e-5)
