@@ -2,6 +2,38 @@
 (engine_contacts.py), and the paper's experiments (tilt.py, table4.py, table5.py,
 accuracy.py), each declaring its constants and printing them with the physics settings
 (settings.py) in its report (report.py). Import the modules directly; importing the package
-loads no simulator."""
+loads no simulator. Replaying a plan (replay.py) is exported here::
 
-__all__: list[str] = []
+    from sim import replay
+    result = replay(None, planner.load_plan("plan.json"))   # the plan's own scene
+"""
+
+from sim.replay import (
+    FAILURE_KINDS,
+    MoveVerdict,
+    ReplayFailure,
+    ReplayInputError,
+    ReplayResult,
+    ReplaySample,
+    ReplaySettings,
+    SegmentVerdict,
+    check_plan_scene,
+    predicted_ratios,
+    replay,
+    scene_of_plan,
+)
+
+__all__: list[str] = [
+    "FAILURE_KINDS",
+    "MoveVerdict",
+    "ReplayFailure",
+    "ReplayInputError",
+    "ReplayResult",
+    "ReplaySample",
+    "ReplaySettings",
+    "SegmentVerdict",
+    "check_plan_scene",
+    "predicted_ratios",
+    "replay",
+    "scene_of_plan",
+]
