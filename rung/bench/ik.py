@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import dataclass
 
 from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ik import StanceSolver
+from ik import StanceSolution, StanceSolver
 from scenes import OnRung, Scene, Stance
 
 #: Timing repeats per stance are capped: one solve takes 0.1-1 s, not microseconds.
@@ -39,6 +42,50 @@ def climb_stances(rungs: int = 6, *, feet: int = 1, hands: int = 5) -> list[Stan
     return stances
 
 
+def _progress() -> Progress:
+    """A progress bar on stderr (the table goes to stdout), gone when done."""
+    return Progress(
+        TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=Console(stderr=True), transient=True,
+    )
+
+
+@dataclass(frozen=True)
+class _Row:
+    """One stance's measurements: the first candidate's median solve time [s], the first
+    candidate and the best of :data:`CANDIDATES`."""
+
+    stance: Stance
+    median: float
+    first: StanceSolution
+    best: StanceSolution
+
+    def cells(self) -> list[str]:
+        ratio = self.best.strength_ratio
+        return [
+            str(self.stance).replace("left_", "L").replace("right_", "R"),
+            str(len(self.stance.items())),
+            "yes" if self.first.success else "no",
+            f"{self.median * 1e3:.0f}",
+            str(self.first.iterations),
+            "yes" if self.best.success else "no",
+            f"{ratio:.3f}" if ratio < float("inf") else "inf",
+            f"{self.best.clearance * 1e3:.1f}",
+            escape(self.best.reason[:60] or "accepted"),
+        ]
+
+
+def _solve(solver: StanceSolver, stance: Stance, repeats: int) -> _Row:
+    times = []
+    first = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        first = solver.solve(stance)
+        times.append(time.perf_counter() - start)
+    best = solver.candidates(stance, CANDIDATES)[0]
+    return _Row(stance, statistics.median(times), first, best)
+
+
 def run(*, repeats: int) -> None:
     repeats = max(1, min(repeats, MAX_REPEATS))
     scene = Scene.load("ladder_caged")
@@ -48,31 +95,18 @@ def run(*, repeats: int) -> None:
                         f"(median of {repeats} solves; best of {CANDIDATES} candidates)")
     for column in ("stance", "points", "first ok", "median [ms]", "steps", "best ok",
                    "strength ratio", "clearance [mm]", "reason"):
-        table.add_column(column, justify="left" if column in ("stance", "reason") else "right")
+        table.add_column(escape(column),
+                         justify="left" if column in ("stance", "reason") else "right")
     first_times, first_ok, best_ok = [], 0, 0
-    for stance in stances:
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            first = solver.solve(stance)
-            times.append(time.perf_counter() - start)
-        median = statistics.median(times)
-        first_times.append(median)
-        first_ok += first.success
-        best = solver.candidates(stance, CANDIDATES)[0]
-        best_ok += best.success
-        ratio = best.strength_ratio
-        table.add_row(
-            str(stance).replace("left_", "L").replace("right_", "R"),
-            str(len(stance.items())),
-            "yes" if first.success else "no",
-            f"{median * 1e3:.0f}",
-            str(first.iterations),
-            "yes" if best.success else "no",
-            f"{ratio:.3f}" if ratio < float("inf") else "inf",
-            f"{best.clearance * 1e3:.1f}",
-            best.reason[:60] or "accepted",
-        )
+    with _progress() as progress:
+        task = progress.add_task("ik: stances", total=len(stances))
+        for stance in stances:
+            row = _solve(solver, stance, repeats)
+            first_times.append(row.median)
+            first_ok += row.first.success
+            best_ok += row.best.success
+            table.add_row(*row.cells())
+            progress.advance(task)
     console = Console(width=160)
     console.print(table)
     n = len(stances)

@@ -13,6 +13,8 @@ import time
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from scenes import OnGround, OnRung, Scene, Stance
@@ -42,8 +44,36 @@ def _format(seconds: float) -> str:
     return f"{seconds * 1e6:.1f} us" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
 
 
+#: Queries measured (the progress bar's total).
+QUERIES = 9
+
+
 def run(*, repeats: int) -> None:
     console = Console()
+    progress = Progress(
+        TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=Console(stderr=True), transient=True,
+    )
+    with progress:
+        task = progress.add_task("scene: loading two scenes", total=QUERIES)
+        rows, load_time = _measure(repeats, progress, task)
+    table = Table(title=f"rung bench scene (median of {repeats} calls)")
+    table.add_column("query")
+    table.add_column("median", justify="right")
+    table.add_column("detail")
+    for label, seconds, detail in rows:
+        table.add_row(escape(label), _format(seconds), escape(detail))
+    console.print(table)
+    worst = max(seconds for label, seconds, _ in rows if label.startswith("full check"))
+    verdict = "meets" if worst <= TARGET else "misses"
+    console.print(
+        f"slowest full check {_format(worst)}: {verdict} the {_format(TARGET)} target; "
+        f"loading two scenes took {load_time:.2f} s"
+    )
+
+
+def _measure(repeats: int, progress: Progress, task) -> tuple[list, float]:
+    """(label, median time [s], detail) of every query, and the scenes' load time [s]."""
     start = time.perf_counter()
     scene = Scene.load("ladder_caged")
     flat = Scene.load("flat_ground")
@@ -64,8 +94,10 @@ def run(*, repeats: int) -> None:
     rows = []
 
     def add(label, function, detail=""):
+        progress.update(task, description=f"scene: {label}")
         function()  # warm the whitelist and margin caches
         rows.append((label, _median_time(function, repeats), detail))
+        progress.advance(task)
 
     checker = scene.collision
     pairs = f"{len(checker.world_pairs)} world + {len(checker.self_pairs)} self pairs"
@@ -92,16 +124,4 @@ def run(*, repeats: int) -> None:
         f"{len(scene.contacts(on_rung, feet_rung))} contacts")
     add("effector limits", lambda: scene.effector_limits(feet_rung), "")
 
-    table = Table(title=f"rung bench scene (median of {repeats} calls)")
-    table.add_column("query")
-    table.add_column("median", justify="right")
-    table.add_column("detail")
-    for label, seconds, detail in rows:
-        table.add_row(label, _format(seconds), detail)
-    console.print(table)
-    worst = max(seconds for label, seconds, _ in rows if label.startswith("full check"))
-    verdict = "meets" if worst <= TARGET else "misses"
-    console.print(
-        f"slowest full check {_format(worst)}: {verdict} the {_format(TARGET)} target; "
-        f"loading two scenes took {load_time:.2f} s"
-    )
+    return rows, load_time
