@@ -237,6 +237,14 @@ class ClimbPlanner:
 
     # -- search ------------------------------------------------------------------------------
 
+    def _least_hand_rung(self, feet_rung: int) -> int | None:
+        """The lowest rung a hand can hold with both feet on ``feet_rung`` (None: none)."""
+        foot = _height(self.scene, OnRung(feet_rung))
+        for index in range(feet_rung, len(self.scene.rungs) + 1):
+            if _height(self.scene, OnRung(index)) - foot >= self.options.reach_min:
+                return index
+        return None
+
     def _goal(self, goal, start: Stance):
         """(predicate, heuristic, direction) of a goal given as a rung, stance or predicate."""
         count = len(self.scene.rungs)
@@ -263,10 +271,21 @@ class ClimbPlanner:
         start_level = sum(_level(start.hold_of(f)) for f in FEET)
         goal_level = sum(targets.get(f, 0) for f in FEET)
         direction = 1 if goal_level >= start_level else -1
+        if isinstance(goal, int):
+            # any goal stance has its hands at least reach_min above the feet: the hands'
+            # rungs still to climb count too (the heuristic stays a lower bound)
+            least = self._least_hand_rung(goal) if direction > 0 else None
+            if least is not None:
+                targets.update({hand: least for hand in HANDS})
 
         def h(stance: Stance) -> float:
-            remaining = sum(abs(level - _level(stance.hold_of(limb)))
-                            for limb, level in targets.items())
+            remaining = 0
+            for limb, level in targets.items():
+                current = _level(stance.hold_of(limb))
+                if limb in HANDS and isinstance(goal, int):
+                    remaining += max(0, level - current)  # a lower bound only
+                else:
+                    remaining += abs(level - current)
             return math.ceil(remaining / 2)
 
         return reached, h, direction
