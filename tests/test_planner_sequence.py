@@ -91,7 +91,7 @@ def test_budget(caged_scene):
 
 def test_bad_goals(caged_scene):
     planner = _planner(caged_scene)
-    with pytest.raises(PlannerInputError, match="1..12"):
+    with pytest.raises(PlannerInputError, match=r"1\.\.12"):
         planner.plan(13)
     with pytest.raises(PlannerInputError, match="all four limbs"):
         planner.plan(Stance(left_hand=OnRung(5)))
