@@ -13,6 +13,7 @@ BENCHMARKS = {
     "scene": "rung.bench.scene",
     "ik": "rung.bench.ik",
     "plan": "rung.bench.plan",
+    "replay": "rung.bench.replay",
 }
 
 #: Most queries per measurement (200 is the default; a million already takes minutes).
