@@ -41,7 +41,8 @@ class CandidateSpec:
             raise IKInputError(f"CandidateSpec {self.index}: every value must be finite, got "
                                f"{values}")
         if not 0.0 <= self.crouch <= 1.0:
-            raise IKInputError(f"CandidateSpec.crouch = {self.crouch}: expected 0..1")
+            raise IKInputError.for_field("CandidateSpec.crouch", self.crouch,
+                                         "a fraction in [0, 1]")
 
     def to_dict(self) -> dict:
         return {"index": self.index, "torso_distance": self.torso_distance,
@@ -54,7 +55,7 @@ def default_candidates(count: int, options: IKOptions) -> list[CandidateSpec]:
     heights inside the Table III ranges, hand positions along the rungs, and seeds (crouch,
     wrist twist)."""
     if not isinstance(count, int) or isinstance(count, bool) or count < 1:
-        raise IKInputError(f"candidate count = {count!r}: expected an integer >= 1")
+        raise IKInputError.for_field("candidate count", count, "an integer >= 1")
     pattern = options.candidates
     low, high = options.bounds.torso_distance
     g_low, g_high = options.bounds.grasp_height

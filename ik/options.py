@@ -16,8 +16,10 @@ from ik.errors import IKInputError
 
 
 def _check(condition: bool, name: str, value, expected: str) -> None:
+    """Raise :class:`IKInputError` about field ``name`` (with ``.field``, ``.value`` and
+    ``.expected``) unless ``condition``."""
     if not condition:
-        raise IKInputError(f"{name} = {value!r}: expected {expected}")
+        raise IKInputError.for_field(name, value, expected)
 
 
 def _finite(*values: float) -> bool:

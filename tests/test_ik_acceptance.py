@@ -136,3 +136,12 @@ def test_score():
     assert score(ScoreTerms(math.inf, 0.0, 0.0, False)) == pytest.approx(1 - 10 - 10)
     with pytest.raises(IKInputError, match="ScoreTerms"):
         ScoreTerms(math.nan, 0.0, 0.0, True)
+
+
+def test_option_errors_carry_the_field():
+    with pytest.raises(IKInputError) as info:
+        IKOptions(grasp_min_tilt=2.0)
+    error = info.value
+    assert (error.field, error.value) == ("IKOptions.grasp_min_tilt", 2.0)
+    assert error.expected == "an angle in [0, pi/2) [rad]"
+    assert str(error) == "IKOptions.grasp_min_tilt = 2.0: expected an angle in [0, pi/2) [rad]"
