@@ -84,6 +84,9 @@ class ReplaySettings:
         tracking_after: A tracking error must last this long to fail the replay [s].
         after_failure: Simulated time kept after the first failure, so the record shows what
             followed [s].
+        friction_check: The plan's contacts are also evaluated with every friction
+            coefficient scaled by this [-]: lp's strength ratio scales force caps, not
+            friction, and a plan at ratio 0.69 slipped in physics where 0.9 mu gave it 1.05.
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -95,6 +98,7 @@ class ReplaySettings:
     base_angle_limit: float = 0.1
     tracking_after: float = 0.1
     after_failure: float = 0.5
+    friction_check: float = 0.9
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -107,6 +111,10 @@ class ReplaySettings:
             ):
                 raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
                                                  "a finite number >= 0 [s or rad]")
+        if isinstance(self.friction_check, bool) or not isinstance(
+            self.friction_check, (int, float)) or not 0 < self.friction_check <= 1:
+            raise ReplayInputError.for_field("ReplaySettings.friction_check",
+                                             self.friction_check, "a factor in (0, 1] [-]")
         for name in ("joint_error_limit", "base_angle_limit"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -124,6 +132,7 @@ class ReplaySettings:
             "base_angle_limit": self.base_angle_limit,
             "tracking_after": self.tracking_after,
             "after_failure": self.after_failure,
+            "friction_check": self.friction_check,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -156,6 +165,8 @@ class ReplaySettings:
              "a tracking error must last this long"),
             ("after_failure", f"{self.after_failure:g} s",
              "simulated after the first failure, to record what followed"),
+            ("friction_check", f"{self.friction_check:g} mu",
+             "plan also evaluated with less friction (lp's ratio does not scale friction)"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
         ]
@@ -281,6 +292,9 @@ class SegmentVerdict:
         predicted_ratio: Largest ``lp`` strength ratio the plan file gives its waypoints [-].
         predicted_ratio_at_torque: The same recomputed from the plan's contacts with the
             grip scaled to the replay's finger torque (Eq 7) [-].
+        predicted_ratio_low_friction: The same with every friction coefficient scaled by
+            ``ReplaySettings.friction_check`` [-] (above 1: the plan has less friction margin
+            than that).
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts during it [-]
             (NaN when none was sampled).
         measured_ratio_median: Median of those [-].
@@ -298,6 +312,7 @@ class SegmentVerdict:
     end: float | None
     predicted_ratio: float
     predicted_ratio_at_torque: float
+    predicted_ratio_low_friction: float
     measured_ratio: float
     measured_ratio_median: float
     max_joint_error: float
@@ -312,6 +327,7 @@ class SegmentVerdict:
             "start": self.start, "end": self.end,
             "predicted_ratio": _ratio_json(self.predicted_ratio),
             "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
+            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
             "measured_ratio": _ratio_json(self.measured_ratio),
             "measured_ratio_median": _ratio_json(self.measured_ratio_median),
             "max_joint_error": self.max_joint_error, "worst_joint": self.worst_joint,
@@ -331,6 +347,8 @@ class MoveVerdict:
         failure: The failure, when ``failed``.
         predicted_ratio: Largest plan-file ``lp`` ratio over its segments [-].
         predicted_ratio_at_torque: Largest recomputed at the replay's finger torque [-].
+        predicted_ratio_low_friction: Largest with the friction scaled by
+            ``ReplaySettings.friction_check`` [-].
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts [-].
     """
 
@@ -341,6 +359,7 @@ class MoveVerdict:
     failure: ReplayFailure | None
     predicted_ratio: float
     predicted_ratio_at_torque: float
+    predicted_ratio_low_friction: float
     measured_ratio: float
 
     def to_dict(self) -> dict:
@@ -350,6 +369,7 @@ class MoveVerdict:
             "failure": None if self.failure is None else self.failure.to_dict(),
             "predicted_ratio": _ratio_json(self.predicted_ratio),
             "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
+            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
             "measured_ratio": _ratio_json(self.measured_ratio),
         }
 
@@ -520,13 +540,13 @@ def scene_of_plan(plan):
 # -- predictions ----------------------------------------------------------------------------
 
 
-def predicted_ratios(plan, grip: float) -> list[list[float]]:
+def predicted_ratios(plan, grip: float, friction: float = 1.0) -> list[list[float]]:
     """Per segment, per waypoint: ``lp`` strength ratio of the plan's own contacts at the
-    plan's CoM, with the grip limits scaled by ``grip`` (Eq 7) and the segment's effector
-    limits [-]."""
+    plan's CoM, with the grip limits scaled by ``grip`` (Eq 7), every friction coefficient
+    by ``friction``, and the segment's effector limits [-]."""
     from scenes import GRAVITY
     from sim.limits import scale_limits
-    from stability import evaluate
+    from stability import Contact, evaluate
 
     result = []
     for segment in plan.segments:
@@ -535,8 +555,11 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
             if not waypoint.contacts:
                 ratios.append(math.inf)
                 continue
-            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
-                                            finger=grip)
+            contacts = waypoint.contacts
+            if friction != 1.0:
+                contacts = [Contact(c.position, c.normal, c.mu * friction, c.max_force,
+                                    c.effector) for c in contacts]
+            contacts, limits = scale_limits(contacts, segment.effector_limits, finger=grip)
             verdict = evaluate(contacts, waypoint.com, plan.mass, method="lp",
                                effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY),
                                allow_unused_limits=True)
@@ -769,10 +792,11 @@ def replay(
         video = Path(video)
     grip = 1.0 if nominal == 0 else torque / nominal
     predicted_at_torque = predicted_ratios(plan, grip)
+    low_friction = predicted_ratios(plan, grip, settings.friction_check)
     runner = _Runner(scene, plan, settings, torque, gui, progress, video, video_fps,
                      video_size)
     try:
-        return runner.run(predicted_at_torque, grip)
+        return runner.run((predicted_at_torque, low_friction), grip)
     finally:
         runner.close()
 
@@ -867,7 +891,7 @@ class _Runner:
 
     # -- the loop --------------------------------------------------------------------------
 
-    def run(self, predicted_at_torque, grip: float) -> ReplayResult:
+    def run(self, predictions, grip: float) -> ReplayResult:
         from sim.hold import online_strength_ratio
 
         sim = self.simulation
@@ -924,7 +948,7 @@ class _Runner:
                 break
         wall = time.perf_counter() - wall_start
         simulated = max(0.0, (steps - pin_steps) * dt)
-        return self._result(samples, failure, predicted_at_torque, grip, wall, simulated,
+        return self._result(samples, failure, predictions, grip, wall, simulated,
                             steps)
 
     def _sample(self, t: float, phase: _Phase, online_strength_ratio) -> ReplaySample:
@@ -1070,7 +1094,8 @@ class _Runner:
         text += f", move {move})" if move is not None else ")"
         return text if phase.name == "track" else f"{text}, {phase.name} phase"
 
-    def _result(self, samples, failure, predicted_at_torque, grip, wall, simulated, steps):
+    def _result(self, samples, failure, predictions, grip, wall, simulated, steps):
+        predicted_at_torque, low_friction = predictions
         plan = self.plan
         moves_table = self._move_of_segment()
         by_segment: dict[int, list[ReplaySample]] = {}
@@ -1099,6 +1124,7 @@ class _Runner:
                 failure=failure if status == "failed" else None, start=start, end=end,
                 predicted_ratio=max(w.strength_ratio for w in segment.waypoints),
                 predicted_ratio_at_torque=max(predicted_at_torque[index]),
+                predicted_ratio_low_friction=max(low_friction[index]),
                 measured_ratio=max(ratios) if ratios else math.nan,
                 measured_ratio_median=float(np.median(ratios)) if ratios else math.nan,
                 max_joint_error=worst.joint_error if worst else 0.0,
@@ -1119,6 +1145,7 @@ class _Runner:
                 failure=failure if status == "failed" else None,
                 predicted_ratio=max(v.predicted_ratio for v in parts),
                 predicted_ratio_at_torque=max(v.predicted_ratio_at_torque for v in parts),
+                predicted_ratio_low_friction=max(v.predicted_ratio_low_friction for v in parts),
                 measured_ratio=max(measured) if measured else math.nan,
             ))
         completed = failure is None and bool(samples) and (

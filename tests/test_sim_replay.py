@@ -260,9 +260,14 @@ def test_cli_missing_plan(tmp_path, capsys):
 
 #: The fixture's finger torque cut: a tenth of the robot file's 1.5 N m.
 CUT_TORQUE = 0.15
-#: Solver iterations for the wet-rung plan: at the default 100, Bullet's contacts creep near
-#: the friction limit (the fixture's wet-rung plan slipped at 1.16 s at nominal torque, lp
-#: 0.46-0.50); at 400 the same plan completes (left hand 4.5 mm from its place at most).
+#: How the wet-rung test engages the grip: fingers squeezed 0.5 rad past the grasp (pressing
+#: at their torque limit). With the default (the grasp held, 0) the fingers keep the IK's gap
+#: and carry nothing before the feet slide: nominal and cut torque then fail alike (right
+#: foot slipped at 0.34 s in both), so the torque could not be what the test measures.
+WET_SQUEEZE = 0.5
+#: Solver iterations for the wet-rung plan: at the default 100 the squeezed contacts creep
+#: near the friction limit (the plan slipped at 1.16 s at nominal torque, lp 0.46-0.50); at
+#: 400 the same plan completes (left hand 4.5 mm from its place at most).
 WET_ITERATIONS = 400
 
 
@@ -343,7 +348,8 @@ def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
     the move a ratio above 1, and the replay fails inside that move, naming the limb; at the
     nominal torque it completes."""
     plan = wet_foot_move
-    settings = ReplaySettings(physics=SimSettings(solver_iterations=WET_ITERATIONS))
+    settings = ReplaySettings(physics=SimSettings(solver_iterations=WET_ITERATIONS),
+                              grasp_squeeze=WET_SQUEEZE)
     grip = CUT_TORQUE / 1.5
     assert _independent_move_ratio(plan, 0, 1.0) < 1.0
     assert _independent_move_ratio(plan, 0, grip) > 1.0

@@ -118,8 +118,10 @@ def run(*, repeats: int) -> None:
     )
     failures = table(
         "moves that failed in physics: predicted (plan) vs measured (engine) strength ratio",
-        ("variant", "move", "limb", "predicted", "recomputed", "measured", "failure"),
-        right=("move", "predicted", "recomputed", "measured"),
+        ("variant", "move", "limb", "predicted", "recomputed",
+         f"at {settings.friction_check:g} mu", "measured", "failure"),
+        right=("move", "predicted", "recomputed", f"at {settings.friction_check:g} mu",
+               "measured"),
     )
     planned = completed = 0
     for index, overrides in enumerate(variants(count)):
@@ -155,7 +157,7 @@ def run(*, repeats: int) -> None:
             if move.status == "failed":
                 add_row(failures, label, move.index, move.limb or "-",
                         _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
-                        _ratio(move.measured_ratio),
+                        _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio),
                         "" if move.failure is None else move.failure.reason[:90])
     console.print(climbs)
     console.print(failures)

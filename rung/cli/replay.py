@@ -125,33 +125,37 @@ def print_summary(result, plan) -> None:
     console = Console(width=max(console.width, 170))  # the tables are wide; never squeeze
     console.print(result.reason, markup=False)
     grip_note = "" if result.grip == 1.0 else f" (grip x{result.grip:.3g})"
+    friction_column = f"at {result.settings.friction_check:g} mu"
     moves = table(
         f"moves: predicted (plan) vs measured (engine) lp strength ratio, finger torque "
         f"{result.finger_torque:g} N m{grip_note}",
         ("move", "limb", "segments", "status", "predicted", "predicted at torque",
-         "measured", "failure"),
-        right=("move", "predicted", "predicted at torque", "measured"),
+         friction_column, "measured", "failure"),
+        right=("move", "predicted", "predicted at torque", friction_column, "measured"),
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
         add_row(moves, move.index, move.limb or "-", f"{move.segments[0]}-{move.segments[1]}",
                 move.status, _ratio(move.predicted_ratio),
-                _ratio(move.predicted_ratio_at_torque), _ratio(move.measured_ratio), failure)
+                _ratio(move.predicted_ratio_at_torque),
+                _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio), failure)
     console.print(moves)
     segments = table(
         "segments",
         ("segment", "kind", "limb", "move", "status", "start [s]", "end [s]", "predicted",
-         "at torque", "measured max", "measured median", "joint error [rad]", "worst joint",
-         "base error [mm]"),
+         "at torque", friction_column, "measured max", "measured median",
+         "joint error [rad]", "worst joint", "base error [mm]"),
         right=("segment", "move", "start [s]", "end [s]", "predicted", "at torque",
-               "measured max", "measured median", "joint error [rad]", "base error [mm]"),
+               friction_column, "measured max", "measured median", "joint error [rad]",
+               "base error [mm]"),
     )
     for s in result.segments:
         add_row(segments, s.index, s.kind, s.moving_limb or "-",
                 "-" if s.move is None else s.move, s.status,
                 "-" if s.start is None else f"{s.start:.2f}",
                 "-" if s.end is None else f"{s.end:.2f}", _ratio(s.predicted_ratio),
-                _ratio(s.predicted_ratio_at_torque), _ratio(s.measured_ratio),
+                _ratio(s.predicted_ratio_at_torque), _ratio(s.predicted_ratio_low_friction),
+                _ratio(s.measured_ratio),
                 _ratio(s.measured_ratio_median), f"{s.max_joint_error:.4f}",
                 s.worst_joint or "-", f"{s.max_base_error * 1e3:.1f}")
     console.print(segments)
