@@ -57,7 +57,7 @@ class Measurements:
         com: Centre of mass, shape (3,) [m].
         contacts: Contacts extracted at ``q`` (empty if extraction failed).
         effector_limits: Effector -> cap on its total normal force [N], for the effectors
-            that touch (:func:`touching_limits`).
+            that touch (``scene.force_limits.contact_limits``).
         verdict: ``lp`` verdict at ``com`` (None without contacts).
         contact_problem: Why extraction failed ("" when it did not).
         posture: Table III measures.
@@ -146,14 +146,6 @@ def bound_violations(posture: Posture, bounds: StanceBounds,
     return tuple(problems)
 
 
-def touching_limits(contacts, limits: Mapping[str, float]) -> dict[str, float]:
-    """The caps of ``limits`` (effector -> [N]) whose effector has a contact: the scene gives
-    caps for every effector of the stance's limbs, and a palm off its rung while its fingers
-    still hook it has no contact to cap."""
-    touching = {contact.effector for contact in contacts}
-    return {name: cap for name, cap in limits.items() if name in touching}
-
-
 def region_distance(region: CoMRegion, com: np.ndarray) -> float | None:
     """Signed distance of ``com`` outside ``region``'s polygon [m] (negative inside; None
     when the region is empty)."""
@@ -193,7 +185,9 @@ def measure(
     contacts, verdict, problem = (), None, ""
     try:
         contacts = tuple(scene.contacts(q, stance))
-        limits = touching_limits(contacts, limits)
+        # the caps of the effectors that touch: a palm off its rung while its fingers still
+        # hook it has no contact to cap
+        limits = scene.force_limits.contact_limits(contacts)
         verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits,
                            gravity=SCENE_GRAVITY)
     except ContactExtractionError as error:

@@ -1,16 +1,16 @@
-"""What kind of limb a limb name is: the one place in ``ik`` that reads it from the name.
-
-The four limbs are fixed (:data:`scenes.LIMBS`): ``left_hand``, ``right_hand``, ``left_foot``
-and ``right_foot``. When the scene gives limbs typed kinds, only this module changes.
+"""What kind of limb a limb is, for ``ik``: hands and feet from :data:`scenes.HANDS` and
+:data:`scenes.FEET` (the scene's typed effectors use the same tuples), and each limb's side.
+The only module of ``ik`` that knows the limbs by name.
 """
 
 from __future__ import annotations
 
+from scenes import FEET, HANDS
+
 #: Lateral side of each limb: +1 on the robot's left, -1 on its right.
 SIDE = {"left_hand": 1.0, "right_hand": -1.0, "left_foot": 1.0, "right_foot": -1.0}
 
-HANDS = ("left_hand", "right_hand")
-FEET = ("left_foot", "right_foot")
+__all__ = ["FEET", "HANDS", "SIDE", "is_foot", "is_hand"]
 
 
 def is_hand(limb: str) -> bool:

@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ik.acceptance import SCENE_GRAVITY, judge, measure, measure_posture, touching_limits
+from ik.acceptance import SCENE_GRAVITY, judge, measure, measure_posture
 from ik.candidates import CandidateSpec, ScoreTerms, default_candidates, score
 from ik.com_target import chebyshev_centre
 from ik.errors import IKInputError
@@ -114,7 +114,7 @@ class StanceSolver:
             except ContactExtractionError as error:
                 logger.info("no CoM target: %s", error)
                 return None
-            limits = touching_limits(contacts, self.scene.effector_limits(stance))
+            limits = self.scene.force_limits.contact_limits(contacts)
             region = com_region(contacts, self.scene.robot.mass, effector_limits=limits,
                                 gravity=SCENE_GRAVITY, tolerance=self.options.region_tolerance)
             if region.empty:
