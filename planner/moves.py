@@ -58,6 +58,8 @@ class MoveOptions:
             it, and the forearm would sweep through the next rung.
         retreat_keeps_com: Whether the retreat also holds the CoM's horizontal position
             (the body then leans in, and the shins can meet the rungs).
+        via_retreat: A hand's swing passes through a via point this far behind the middle
+            of its start and goal pad poses [m] (0: no via point).
         ik_candidates: IK candidates tried for the goal, in the IK's order.
         swing_attempts: Swing plans tried per IK candidate (OMPL draws new samples each time).
         balance_inside: A shift is made when the CoM is less than this far inside the
@@ -69,6 +71,7 @@ class MoveOptions:
     lift_height: float = 0.05
     hand_retreat: float = 0.12
     retreat_keeps_com: bool = False
+    via_retreat: float = 0.15
     ik_candidates: int = 3
     swing_attempts: int = 2
     balance_inside: float = 0.03
@@ -530,17 +533,60 @@ class MovePlanner:
                          "with the other holds fixed (joint limits or reach)")
 
     def _swing(self, start, goal, support, limb, source, target) -> PlannedSegment | None:
-        result = self.motion.plan(start, goal, support)
-        if not result.success:
-            kind = {"timeout": "timeout", "projection": "projection"}.get(
-                result.failure, _kind_of(result.detail))
-            self._last_swing_failure = MoveFailure(
-                limb, str(source), str(target), "swing", kind, result.reason,
-                detail=result.detail)
-            return None
+        """The swing; a hand's swing goes through a via point drawn back from the rungs
+        when one is valid (two easier motions instead of one around the rung)."""
+        legs = [(start, goal)]
+        if limb in ("left_hand", "right_hand") and self.options.via_retreat > 0.0:
+            via = self._via(start, goal, support, limb)
+            if via is not None:
+                legs = [(start, via), (via, goal)]
+        path: list[np.ndarray] = []
+        for first, last in legs:
+            result = self.motion.plan(first, last, support)
+            if not result.success:
+                kind = {"timeout": "timeout", "projection": "projection"}.get(
+                    result.failure, _kind_of(result.detail))
+                self._last_swing_failure = MoveFailure(
+                    limb, str(source), str(target), "swing", kind, result.reason,
+                    detail=result.detail)
+                return None
+            path += list(result.path if not path else result.path[1:])
         checker = ValidityChecker(self.scene, support, reference=start)
-        return PlannedSegment("swing", limb, support, None, result.path, checker)
+        return PlannedSegment("swing", limb, support, None, tuple(path), checker)
 
+    def _via(self, start, goal, support, limb) -> np.ndarray | None:
+        """A valid configuration with the support's holds as at ``start`` and the swinging
+        pad halfway between its start and goal poses, drawn back toward the climber by
+        :attr:`MoveOptions.via_retreat` (or a fraction of it); None when none is valid."""
+        scene = self.scene
+        frame = scene.robot.limbs[limb].pad_frame
+        T_start, T_goal = scene.frame_pose(start, frame), scene.frame_pose(goal, frame)
+        layout = StateLayout(scene, start)
+        limbs = [name for name, _ in support.items()]
+        kinematics = HoldKinematics(scene, layout, limbs + [limb], start)
+        strict = ValidityChecker(scene, support, reference=start)
+        middle = pin.SE3.Interpolate(pin.SE3(T_start), pin.SE3(T_goal), 0.5)
+        x_start, x_goal = layout.from_configuration(start), layout.from_configuration(goal)
+        model = scene.model
+        data = model.createData()
+        # the CoM held where it is at the start (the arm reaching back would pull it out of
+        # the support's region), or, failing that, left free
+        com = 0.5 * (pin.centerOfMass(model, data, start)[:2]
+                     + pin.centerOfMass(model, data, goal)[:2])
+        for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0):
+            placement = pin.SE3(middle.rotation, middle.translation
+                                - self._forward * self.options.via_retreat * fraction)
+            kinematics.retarget(len(limbs), placement)
+            for keep_com in (True, False):
+                x = 0.5 * (x_start + x_goal)
+                converged = (_project_with_com(kinematics, x, com, model, data) if keep_com
+                             else kinematics.project(x))
+                if not converged:
+                    continue
+                q = layout.to_configuration(x)
+                if strict.is_valid(q):
+                    return q
+        return None
 
 def _project_with_com(kinematics: HoldKinematics, x: np.ndarray, com_xy: np.ndarray, model,
                       data, iterations: int = 30) -> bool:
