@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import linprog
 
 from ik import StanceBounds
-from scenes import OnRung, Scene
+from scenes import FEET, HANDS, Effector, OnRung, Scene
 from stability import com_region, evaluate
 
 GRAVITY = 9.80665
@@ -52,7 +52,7 @@ def check_pads(scene: Scene, stance, q: np.ndarray) -> None:
             assert abs(local[1] - direction[1] / direction[0] * local[0]) <= hy
         along = float(np.dot(origin - rung.centre, rung.axis))
         assert abs(along) <= rung.half_length
-        if limb.endswith("foot"):
+        if limb in FEET:
             assert math.acos(min(1.0, normal[2])) <= 0.01  # sole flat
 
 
@@ -125,7 +125,7 @@ def check_accepted(scene: Scene, solution) -> None:
     np.testing.assert_allclose(solution.com, com, atol=1e-9)
     contacts = scene.contacts(q, stance)
     assert len(contacts) == len(solution.contacts)
-    assert {c.effector.removesuffix("_fingers") for c in contacts} == {
+    assert {Effector.parse(c.effector).limb for c in contacts} == {
         limb for limb, _ in stance.items()}
     limits = scene.effector_limits(stance)
     verdict = evaluate(contacts, com, scene.robot.mass, method="lp", effector_limits=limits,
@@ -153,7 +153,7 @@ def check_table_iii(scene: Scene, solution) -> None:
     assert bounds.torso_distance[0] <= distance <= bounds.torso_distance[1]
     assert solution.posture.torso_distance == pytest.approx(distance, abs=1e-9)
     for limb, hold in solution.stance.items():
-        if not limb.endswith("hand"):
+        if limb not in HANDS:
             continue
         wrist = data.oMf[model.getFrameId(limb)].translation  # the hand link = wrist frame
         height = wrist[2] - scene.rung(hold.index).centre[2]

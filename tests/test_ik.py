@@ -25,7 +25,7 @@ from ik import (
     solve_stance,
 )
 from ik.targets import GraspShape
-from scenes import ConfigurationError, Scene, StanceError
+from scenes import HANDS, ConfigurationError, Effector, Part, Scene, StanceError
 from sim.pose_file import load_pose
 from stability import ConvexPolygon
 from stability.stance_file import load_stance_file
@@ -84,7 +84,7 @@ def test_four_point_stance_is_accepted(caged_scene, four_point):
     # each hand touches with its palm and its closed fingers
     for hand in ("left_hand", "right_hand"):
         assert sum(c.effector == hand for c in best.contacts) >= 1  # the palm
-        assert sum(c.effector == f"{hand}_fingers" for c in best.contacts) >= 3
+        assert sum(c.effector == Effector.fingers(hand).name for c in best.contacts) >= 3
 
 
 def test_candidates_are_ranked_by_score(four_point):
@@ -103,7 +103,7 @@ def test_three_point_stance_is_accepted(caged_scene, three_point):
 def test_stance_from_the_ground_is_accepted(caged_scene, from_ground):
     check_accepted(caged_scene, from_ground)
     check_table_iii(caged_scene, from_ground)
-    feet = [c for c in from_ground.contacts if c.effector.endswith("foot")]
+    feet = [c for c in from_ground.contacts if Effector.parse(c.effector).part is Part.SOLE]
     assert len(feet) == 8  # the sole corners
     assert all(c.position[2] == 0.0 for c in feet)
 
@@ -153,7 +153,7 @@ def test_unreachable_stance_names_the_limb(unreachable):
     first = unreachable.reason.split(";")[0]
     assert first.startswith(("left_hand could not reach rung 10", "right_hand could not reach"))
     worst = max(unreachable.limb_errors, key=lambda e: e.position)
-    assert worst.limb.endswith("hand") and worst.position > 0.3
+    assert worst.limb in HANDS and worst.position > 0.3
     assert f"{worst.position * 1e3:.1f} mm short" in unreachable.reason
     data = json.loads(json.dumps(unreachable.to_dict(), allow_nan=False))  # strict JSON
     assert data["failure"] == "unreachable" and data["success"] is False
@@ -169,7 +169,7 @@ def test_reachable_but_unstable_stance_is_reported(weak_hands):
         assert error.position <= 1e-3 and error.orientation <= 0.01
     contacts = scene.contacts(solution.q, solution.stance)
     limits = scene.effector_limits(solution.stance)
-    assert limits["left_hand_fingers"] == 5.0
+    assert limits[Effector.fingers("left_hand").name] == 5.0
     assert not force_lp_feasible(contacts, scene.center_of_mass(solution.q),
                                   scene.robot.mass, limits)
     assert f"{solution.strength_ratio:.3f}" in solution.reason

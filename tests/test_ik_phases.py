@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from ik import IKInputError, IKOptions, IKStep, Phase, ReachOptions, StanceSolver, TaskWeights
 from ik.phases import step_toward
 from ik.seed import warm_start
+from scenes import Effector
 from stability import CoMRegion, ConvexPolygon, com_region
 from stability.polygon import PlaneFrame
 from tests.ik_checks import GRAVITY, check_accepted, force_lp_feasible
@@ -37,9 +38,9 @@ def stay_region(caged_scene, traced):
     """The three-point region of the support that stays while the left foot swings, with
     the contacts and limits it was built from."""
     solution, _ = traced
-    contacts = [c for c in solution.contacts if not c.effector.startswith("left_foot")]
+    contacts = [c for c in solution.contacts if Effector.parse(c.effector).limb != "left_foot"]
     limits = {k: v for k, v in solution.effector_limits.items()
-              if not k.startswith("left_foot")}
+              if Effector.parse(k).limb != "left_foot"}
     region = com_region(contacts, solution.mass, effector_limits=limits,
                         gravity=(0.0, 0.0, -GRAVITY), tolerance=1e-3)
     return region, contacts, limits
