@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -202,6 +203,8 @@ class StanceSolution:
             "candidate": self.candidate.to_dict(),
             "iterations": self.iterations,
             "solve_time": self.solve_time,
+            "diagnosis": None if self.diagnosis is None else {
+                "kind": self.diagnosis.kind, **_plain(dataclasses.asdict(self.diagnosis))},
             "phases": {record.phase.value: record.steps for record in self.phases},
             "balance_distance": self.balance_distance,
             "kept_holds": list(self.kept_holds),
@@ -210,3 +213,14 @@ class StanceSolution:
             "q": self.q.tolist(),
             "joint_names": list(self.joint_names),
         }
+
+
+def _plain(value):
+    """``value`` with non-finite floats as strings and tuples as lists (strict JSON)."""
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
+    return value

@@ -111,3 +111,17 @@ def test_a_failing_candidate_does_not_sink_the_others(caged_scene, monkeypatch):
                           "NaN in the QP solution)")
     assert bad.iterations == 4  # it stopped at the last configuration placo accepted
     assert all(s.success for s in solutions[:2])
+
+
+def test_the_diagnosis_is_in_the_json(caged_scene):
+    import json
+
+    solution = StanceSolver(caged_scene).solve(
+        caged_scene.parse_stance("left_hand=10,right_hand=10,left_foot=2,right_foot=2"))
+    data = json.loads(json.dumps(solution.to_dict(), allow_nan=False))
+    diagnosis = data["diagnosis"]
+    assert diagnosis["kind"] == "unreachable" == data["failure"]
+    worst = max(solution.limb_errors, key=lambda e: e.position)
+    assert diagnosis["misses"][0]["limb"] == worst.limb
+    assert diagnosis["misses"][0]["position"] == pytest.approx(worst.position)
+    assert sum(data["phases"].values()) == data["iterations"]
