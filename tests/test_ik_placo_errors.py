@@ -3,6 +3,8 @@ original, and one candidate's failure does not take the others with it."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import placo
 import pytest
@@ -114,8 +116,6 @@ def test_a_failing_candidate_does_not_sink_the_others(caged_scene, monkeypatch):
 
 
 def test_the_diagnosis_is_in_the_json(caged_scene):
-    import json
-
     solution = StanceSolver(caged_scene).solve(
         caged_scene.parse_stance("left_hand=10,right_hand=10,left_foot=2,right_foot=2"))
     data = json.loads(json.dumps(solution.to_dict(), allow_nan=False))
