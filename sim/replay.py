@@ -33,418 +33,44 @@ import logging
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from sim.errors import SimError, SimInputError
-from sim.settings import SimSettings
-from stability.errors import InputError
+from sim.replay_timeline import Phase, Timeline, plan_moves
+from sim.replay_verdicts import (
+    FAILURE_KINDS,
+    PHASES,
+    MoveVerdict,
+    ReplayFailure,
+    ReplayInputError,
+    ReplayResult,
+    ReplaySample,
+    ReplaySettings,
+    SegmentVerdict,
+)
+
+__all__ = [
+    "FAILURE_KINDS",
+    "PHASES",
+    "MoveVerdict",
+    "Progress",
+    "ReplayFailure",
+    "ReplayInputError",
+    "ReplayResult",
+    "ReplaySample",
+    "ReplaySettings",
+    "SegmentVerdict",
+    "check_plan_scene",
+    "predicted_ratios",
+    "replay",
+    "scene_of_plan",
+]
 
 logger = logging.getLogger(__name__)
 
-#: What a failed replay ran into, most specific first.
-FAILURE_KINDS = ("lost_hold", "slipped", "fell", "tracking")
-#: Phases of a segment's replay.
-PHASES = ("pinned", "settle", "open", "track", "close", "final")
 #: Progress callback: (simulated time done [s], simulated time planned [s]).
 Progress = Callable[[float, float], None]
-
-
-class ReplayInputError(SimInputError, InputError):
-    """A plan cannot be replayed in this scene (another world, unknown joints, no segments);
-    ``field``, ``value`` and ``expected`` name the plan's field."""
-
-
-@dataclass(frozen=True)
-class ReplaySettings:
-    """How a plan is replayed, and every threshold of its verdicts.
-
-    Attributes:
-        physics: Physics settings (step, solver, servo gains, finger squeeze, pinned time)
-            and the shared held/fell thresholds used here: ``drift_limit`` (fell),
-            ``fall_limit`` (stop at once), ``slip_distance``, ``lost_after`` and
-            ``sample_every``.
-        settle_time: The first waypoint is held this long after the pin is released, before
-            the plan's clock starts [s].
-        finger_time: A hand's fingers open (before it leaves its hold) or close (after it
-            arrives) while the arm holds still, this long [s].
-        grasp_squeeze: Holding fingers are driven this far past the plan's grasp (the IK's
-            finger bisection to contact) [rad]. 0 holds the grasp, pressing only when the
-            hand is loaded (lp's model: each phalanx up to tau_f / L_f); a squeeze presses at
-            the torque limit from the start, internal forces lp does not model (measured:
-            0.5 rad let the fixture's pads creep 5 mm and the planner's first move slip at
-            0.5 s; with 0 they stayed within 2 mm and the move was made).
-        final_hold: The last waypoint is held this long after the plan ends, and the final
-            stance must hold [s].
-        joint_error_limit: Largest tracking error of a body joint [rad] (fingers are driven
-            by the grip, not the plan, and are not counted).
-        base_angle_limit: Largest error of the base's orientation [rad].
-        tracking_after: A tracking error must last this long to fail the replay [s].
-        after_failure: Simulated time kept after the first failure, so the record shows what
-            followed [s].
-        friction_check: The plan's contacts are also evaluated with every friction
-            coefficient scaled by this [-]: lp's strength ratio scales force caps, not
-            friction, and a plan at ratio 0.69 slipped in physics where 0.9 mu gave it 1.05.
-    """
-
-    physics: SimSettings = field(default_factory=SimSettings)
-    settle_time: float = 0.2
-    finger_time: float = 0.3
-    grasp_squeeze: float = 0.0
-    final_hold: float = 1.0
-    joint_error_limit: float = 0.2
-    base_angle_limit: float = 0.1
-    tracking_after: float = 0.1
-    after_failure: float = 0.5
-    friction_check: float = 0.9
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.physics, SimSettings):
-            raise ReplayInputError.for_field("physics", self.physics, "a SimSettings")
-        for name in ("settle_time", "finger_time", "final_hold", "tracking_after",
-                     "after_failure", "grasp_squeeze"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                math.isfinite(value) and value >= 0
-            ):
-                raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
-                                                 "a finite number >= 0 [s or rad]")
-        if isinstance(self.friction_check, bool) or not isinstance(
-            self.friction_check, (int, float)) or not 0 < self.friction_check <= 1:
-            raise ReplayInputError.for_field("ReplaySettings.friction_check",
-                                             self.friction_check, "a factor in (0, 1] [-]")
-        for name in ("joint_error_limit", "base_angle_limit"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
-                                                 "a number > 0 [rad]")
-
-    def to_dict(self) -> dict:
-        return {
-            "physics": self.physics.to_dict(),
-            "settle_time": self.settle_time,
-            "finger_time": self.finger_time,
-            "grasp_squeeze": self.grasp_squeeze,
-            "final_hold": self.final_hold,
-            "joint_error_limit": self.joint_error_limit,
-            "base_angle_limit": self.base_angle_limit,
-            "tracking_after": self.tracking_after,
-            "after_failure": self.after_failure,
-            "friction_check": self.friction_check,
-        }
-
-    def describe(self) -> list[tuple[str, str, str]]:
-        """(name, value with unit, reason) of every setting, for a report's table."""
-        p = self.physics
-        return [
-            ("time_step", f"{p.time_step * 1e3:g} ms", "the paper's ODE setup used 1 ms"),
-            ("solver_iterations", f"{p.solver_iterations}", "contact forces converge"),
-            ("control", "every step", "servo targets interpolated at every physics step"),
-            ("pin_time", f"{p.pin_time:g} s", "servos and fingers settle while pinned"),
-            ("settle_time", f"{self.settle_time:g} s",
-             "contacts settle after release before the plan's clock starts"),
-            ("finger_time", f"{self.finger_time:g} s",
-             "fingers open or close while the arm holds still"),
-            ("grasp_squeeze", f"{self.grasp_squeeze:g} rad",
-             "holding fingers driven past the plan's grasp (0: hold it; lp's model)"),
-            ("final_hold", f"{self.final_hold:g} s", "the final stance must hold this long"),
-            ("sample_every", f"{p.sample_every} steps", "contacts, lp and errors sampled"),
-            ("lost_after", f"{p.lost_after:g} s",
-             "a supporting limb off its hold this long lost it"),
-            ("slip_distance", f"{p.slip_distance * 100:g} cm",
-             "a supporting pad this far from the plan's slipped"),
-            ("drift_limit", f"{p.drift_limit * 100:g} cm", "base this far from the plan's fell"),
-            ("fall_limit", f"{p.fall_limit * 100:g} cm", "the replay stops at once"),
-            ("joint_error_limit", f"{self.joint_error_limit:g} rad",
-             "body joint tracking bound (fingers follow the grip)"),
-            ("base_angle_limit", f"{self.base_angle_limit:g} rad",
-             "base orientation tracking bound"),
-            ("tracking_after", f"{self.tracking_after:g} s",
-             "a tracking error must last this long"),
-            ("after_failure", f"{self.after_failure:g} s",
-             "simulated after the first failure, to record what followed"),
-            ("friction_check", f"{self.friction_check:g} mu",
-             "plan also evaluated with less friction (lp's ratio does not scale friction)"),
-            ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
-            ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
-        ]
-
-
-@dataclass(frozen=True)
-class ReplayFailure:
-    """The first thing that went wrong.
-
-    Attributes:
-        kind: One of :data:`FAILURE_KINDS`.
-        time: Replay time since the base was released [s].
-        plan_time: The plan's ``t`` at that moment [s].
-        segment: Index of the plan segment running.
-        move: Index of its move (None when the plan has none for it).
-        phase: One of :data:`PHASES`.
-        limb: The limb that lost its hold or slipped (None for fell; the joint's limb or
-            None for tracking).
-        reason: One sentence a person can act on.
-        value: The measured quantity ([m] or [rad] or [s]).
-        limit: The bound it passed (same unit).
-    """
-
-    kind: str
-    time: float
-    plan_time: float
-    segment: int
-    move: int | None
-    phase: str
-    limb: str | None
-    reason: str
-    value: float
-    limit: float
-
-    def __post_init__(self) -> None:
-        if self.kind not in FAILURE_KINDS:
-            raise SimError(f"ReplayFailure.kind = {self.kind!r}: expected one of "
-                           f"{', '.join(FAILURE_KINDS)}")
-        if self.phase not in PHASES:
-            raise SimError(f"ReplayFailure.phase = {self.phase!r}: expected one of "
-                           f"{', '.join(PHASES)}")
-
-    def to_dict(self) -> dict:
-        return {
-            "kind": self.kind, "time": self.time, "plan_time": self.plan_time,
-            "segment": self.segment, "move": self.move, "phase": self.phase,
-            "limb": self.limb, "reason": self.reason, "value": self.value,
-            "limit": self.limit,
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class ReplaySample:
-    """One sample of a replay.
-
-    Attributes:
-        time: Replay time since the base was released [s].
-        plan_time: The plan's ``t`` tracked at that moment [s].
-        segment: Index of the plan segment running.
-        phase: One of :data:`PHASES`.
-        base_error: Distance of the base from the plan's [m].
-        base_angle_error: Angle between the base's orientation and the plan's [rad].
-        joint_errors: |measured - planned| of every body joint, ``ReplayResult.joints``
-            order, shape (n,) [rad].
-        strength_ratio: ``lp`` strength ratio of the engine's contacts at the simulated CoM,
-            with the replay's grip [-] (inf: no contact can hold it; NaN: not evaluated).
-        touching: Limb -> the world objects its contact links touch.
-        body_contacts: ``link:object`` of robot links outside every limb touching the world.
-        pad_errors: Supporting limb -> distance of its pad from the plan's [m].
-        forces: Limb -> (summed normal force [N], summed friction force magnitude [N]) the
-            engine applied on its contact links.
-        friction_use: Limb -> the largest |friction| / (mu normal) over its loaded points
-            [-] (1: sliding).
-    """
-
-    time: float
-    plan_time: float
-    segment: int
-    phase: str
-    base_error: float
-    base_angle_error: float
-    joint_errors: np.ndarray
-    strength_ratio: float
-    touching: Mapping[str, tuple[str, ...]]
-    body_contacts: tuple[str, ...]
-    pad_errors: Mapping[str, float]
-    forces: Mapping[str, tuple[float, float]] = field(default_factory=dict)
-    friction_use: Mapping[str, float] = field(default_factory=dict)
-
-    @property
-    def joint_error(self) -> float:
-        """Largest body joint tracking error [rad]."""
-        return float(np.max(self.joint_errors)) if len(self.joint_errors) else 0.0
-
-    def to_dict(self) -> dict:
-        return {
-            "time": self.time, "plan_time": self.plan_time, "segment": self.segment,
-            "phase": self.phase, "base_error": self.base_error,
-            "base_angle_error": self.base_angle_error, "joint_error": self.joint_error,
-            "joint_errors": self.joint_errors.tolist(),
-            "strength_ratio": _ratio_json(self.strength_ratio),
-            "touching": {limb: list(objects) for limb, objects in self.touching.items()},
-            "body_contacts": list(self.body_contacts),
-            "pad_errors": dict(self.pad_errors),
-            "forces": {limb: list(f) for limb, f in self.forces.items()},
-            "friction_use": dict(self.friction_use),
-        }
-
-
-@dataclass(frozen=True)
-class SegmentVerdict:
-    """What happened to one plan segment.
-
-    Attributes:
-        index: Segment index in the plan.
-        kind: ``shift``, ``lift``, ``swing`` or ``place``.
-        moving_limb: The limb it moves (None for a shift).
-        move: Index of its move (None when the plan's moves do not cover it).
-        status: ``completed``, ``failed`` or ``not_run`` (a failure came before it).
-        failure: The failure, when ``failed``.
-        start: Replay time its first phase began [s] (None when not run).
-        end: Replay time its last phase ended or the replay stopped [s] (None when not run).
-        predicted_ratio: Largest ``lp`` strength ratio the plan file gives its waypoints [-].
-        predicted_ratio_at_torque: The same recomputed from the plan's contacts with the
-            grip scaled to the replay's finger torque (Eq 7) [-].
-        predicted_ratio_low_friction: The same with every friction coefficient scaled by
-            ``ReplaySettings.friction_check`` [-] (above 1: the plan has less friction margin
-            than that).
-        measured_ratio: Largest online ``lp`` ratio of the engine's contacts during it [-]
-            (NaN when none was sampled).
-        measured_ratio_median: Median of those [-].
-        max_joint_error: Largest body joint tracking error [rad] and ``worst_joint`` its name.
-        max_base_error: Largest base position error [m].
-    """
-
-    index: int
-    kind: str
-    moving_limb: str | None
-    move: int | None
-    status: str
-    failure: ReplayFailure | None
-    start: float | None
-    end: float | None
-    predicted_ratio: float
-    predicted_ratio_at_torque: float
-    predicted_ratio_low_friction: float
-    measured_ratio: float
-    measured_ratio_median: float
-    max_joint_error: float
-    worst_joint: str | None
-    max_base_error: float
-
-    def to_dict(self) -> dict:
-        return {
-            "index": self.index, "kind": self.kind, "moving_limb": self.moving_limb,
-            "move": self.move, "status": self.status,
-            "failure": None if self.failure is None else self.failure.to_dict(),
-            "start": self.start, "end": self.end,
-            "predicted_ratio": _ratio_json(self.predicted_ratio),
-            "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
-            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
-            "measured_ratio": _ratio_json(self.measured_ratio),
-            "measured_ratio_median": _ratio_json(self.measured_ratio_median),
-            "max_joint_error": self.max_joint_error, "worst_joint": self.worst_joint,
-            "max_base_error": self.max_base_error,
-        }
-
-
-@dataclass(frozen=True)
-class MoveVerdict:
-    """What happened to one move (one limb to its next hold: its segments together).
-
-    Attributes:
-        index: Move index (the plan's ``moves`` order, or derived from the segments).
-        limb: The moving limb (None for shifts at the end of a plan).
-        segments: Indices [first, last] of its segments.
-        status: ``completed``, ``failed`` or ``not_run``.
-        failure: The failure, when ``failed``.
-        predicted_ratio: Largest plan-file ``lp`` ratio over its segments [-].
-        predicted_ratio_at_torque: Largest recomputed at the replay's finger torque [-].
-        predicted_ratio_low_friction: Largest with the friction scaled by
-            ``ReplaySettings.friction_check`` [-].
-        measured_ratio: Largest online ``lp`` ratio of the engine's contacts [-].
-    """
-
-    index: int
-    limb: str | None
-    segments: tuple[int, int]
-    status: str
-    failure: ReplayFailure | None
-    predicted_ratio: float
-    predicted_ratio_at_torque: float
-    predicted_ratio_low_friction: float
-    measured_ratio: float
-
-    def to_dict(self) -> dict:
-        return {
-            "index": self.index, "limb": self.limb, "segments": list(self.segments),
-            "status": self.status,
-            "failure": None if self.failure is None else self.failure.to_dict(),
-            "predicted_ratio": _ratio_json(self.predicted_ratio),
-            "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
-            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
-            "measured_ratio": _ratio_json(self.measured_ratio),
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class ReplayResult:
-    """A replayed plan.
-
-    Attributes:
-        completed: True when every segment ran and the final stance held, with no failure.
-        reason: One sentence: completed, or the failure.
-        failure: The first failure (None when completed).
-        segments: One verdict per plan segment.
-        moves: One verdict per move.
-        samples: The time series.
-        joints: Names of the body joints in ``ReplaySample.joint_errors``.
-        settings: The settings used.
-        finger_torque: Finger joint torque limit [N m].
-        grip: ``finger_torque`` over the robot file's: the scale on every grip limit [-].
-        friction: The engine's combined robot/world friction, read back by kind [-].
-        plan_duration: The plan's own duration [s].
-        simulated_time: Simulated time after release (pauses included) [s].
-        wall_time: Wall time of the stepping loop [s].
-        steps: Physics steps taken (pinned phase included).
-    """
-
-    completed: bool
-    reason: str
-    failure: ReplayFailure | None
-    segments: tuple[SegmentVerdict, ...]
-    moves: tuple[MoveVerdict, ...]
-    samples: tuple[ReplaySample, ...]
-    joints: tuple[str, ...]
-    settings: ReplaySettings
-    finger_torque: float
-    grip: float
-    friction: Mapping[str, float]
-    plan_duration: float
-    simulated_time: float
-    wall_time: float
-    steps: int
-
-    @property
-    def real_time_factor(self) -> float:
-        """Simulated seconds (pinned phase included) per wall second of the loop [-]."""
-        simulated = self.steps * self.settings.physics.time_step
-        return simulated / self.wall_time if self.wall_time > 0 else math.inf
-
-    def to_dict(self, *, samples: bool = True) -> dict:
-        data = {
-            "completed": self.completed,
-            "reason": self.reason,
-            "failure": None if self.failure is None else self.failure.to_dict(),
-            "segments": [s.to_dict() for s in self.segments],
-            "moves": [m.to_dict() for m in self.moves],
-            "joints": list(self.joints),
-            "settings": self.settings.to_dict(),
-            "finger_torque": self.finger_torque,
-            "grip": self.grip,
-            "friction": dict(self.friction),
-            "plan_duration": self.plan_duration,
-            "simulated_time": self.simulated_time,
-            "wall_time": self.wall_time,
-            "steps": self.steps,
-            "real_time_factor": self.real_time_factor,
-        }
-        if samples:
-            data["samples"] = [s.to_dict() for s in self.samples]
-        return data
-
-
-def _ratio_json(ratio: float):
-    if ratio is None or math.isnan(ratio):
-        return None
-    return ratio if math.isfinite(ratio) else "inf"
 
 
 # -- the plan against the scene -------------------------------------------------------------
@@ -568,173 +194,6 @@ def predicted_ratios(plan, grip: float, friction: float = 1.0) -> list[list[floa
     return result
 
 
-# -- the replay's timeline ------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Phase:
-    """One stretch of the replay: which segment, what the fingers do, which limbs must
-    hold which object, and the plan times it tracks."""
-
-    name: str
-    segment: int
-    start: float
-    end: float
-    support: Mapping[str, str]
-    hands: Mapping[str, str]  # hand -> "hold", "open" or "plan"
-
-
-def _hold_name(scene, hold) -> str:
-    return "ground" if hold.ground else scene.rung(hold.rung).name
-
-
-def _support(scene, stance) -> dict[str, str]:
-    return {limb: _hold_name(scene, hold) for limb, hold in stance.items()}
-
-
-def _moves(plan) -> list[tuple[str | None, int, int]]:
-    """(limb, first segment, last segment) of each move: the plan's ``moves`` when they
-    cover the segments, else consecutive segments of one limb from one stance (a shift
-    joins the move after it)."""
-    if plan.moves and all(m.segments is not None for m in plan.moves):
-        covered = sorted(i for m in plan.moves for i in range(m.segments[0], m.segments[1] + 1))
-        if covered == list(range(len(plan.segments))):
-            return [(m.limb, m.segments[0], m.segments[1]) for m in plan.moves]
-    moves: list[tuple[str | None, int, int]] = []
-    first = 0
-    for index, segment in enumerate(plan.segments):
-        following = plan.segments[index + 1] if index + 1 < len(plan.segments) else None
-        if segment.moving_limb is None:
-            continue  # a shift joins the next segment's move
-        if following is not None and (following.moving_limb == segment.moving_limb
-                                      and following.stance == segment.stance):
-            continue
-        moves.append((segment.moving_limb, first, index))
-        first = index + 1
-    if first < len(plan.segments):  # trailing shifts: a move without a limb
-        moves.append((None, first, len(plan.segments) - 1))
-    return moves
-
-
-class _Timeline:
-    """The plan's waypoints on the replay's clock, with the finger pauses inserted."""
-
-    def __init__(self, scene, plan, settings: ReplaySettings) -> None:
-        hands = [name for name, limb in scene.robot.limbs.items() if limb.is_hand]
-        segments = plan.segments
-        first = segments[0]
-        start_stance = plan.stances[first.stance]
-        state = {h: ("hold" if start_stance.holds[h] is not None
-                     and not start_stance.holds[h].ground else "plan") for h in hands}
-        #: hand -> the plan's finger values it closes around (shape (nq,) plan q to read)
-        self.grasp_q: dict[str, list[tuple[float, np.ndarray]]] = {
-            h: [(-math.inf, first.waypoints[0].q)] for h in hands
-        }
-        times: list[float] = []
-        plan_times: list[float] = []
-        qs: list[np.ndarray] = []
-        phases: list[_Phase] = []
-        clock = 0.0
-        offset = 0.0  # replay time minus plan time
-        w0 = first.waypoints[0]
-
-        def hold(q: np.ndarray, plan_t: float, duration: float) -> None:
-            nonlocal clock, offset
-            times.extend([clock, clock + duration])
-            plan_times.extend([plan_t, plan_t])
-            qs.extend([q, q])
-            clock += duration
-            offset += duration
-
-        start_support = _support(scene, start_stance)
-        offset = -w0.t
-        hold(w0.q, w0.t, settings.settle_time)
-        phases.append(_Phase("settle", 0, 0.0, clock, start_support, dict(state)))
-        for index, segment in enumerate(segments):
-            support = _support(scene, segment.support)
-            limb = segment.moving_limb
-            if limb in hands and state[limb] == "hold":
-                begin = clock
-                hold(segment.waypoints[0].q, segment.waypoints[0].t, settings.finger_time)
-                state[limb] = "open"
-                phases.append(_Phase("open", index, begin, clock, support, dict(state)))
-            begin = clock
-            for waypoint in segment.waypoints:
-                t = waypoint.t + offset
-                if times and t < times[-1]:
-                    t = times[-1]
-                times.append(t)
-                plan_times.append(waypoint.t)
-                qs.append(waypoint.q)
-            clock = times[-1]
-            phases.append(_Phase("track", index, begin, clock, support, dict(state)))
-            following = segments[index + 1] if index + 1 < len(segments) else None
-            if limb in hands and state[limb] == "open" and (
-                following is None or following.support.holds[limb] is not None
-            ):
-                # close around the plan's grasp: the first later waypoint that holds with it
-                grasp = segment.waypoints[-1].q
-                for later in segments[index + 1:]:
-                    if later.support.holds[limb] is not None:
-                        grasp = later.waypoints[0].q
-                        break
-                begin = clock
-                last = segment.waypoints[-1]
-                hold(last.q, last.t, settings.finger_time)
-                state[limb] = "hold"
-                self.grasp_q[limb].append((begin, grasp))
-                phases.append(_Phase("close", index, begin, clock, support, dict(state)))
-        last_segment = segments[-1]
-        final = last_segment.support
-        final_support = _support(scene, final)
-        for limb, hold_ in last_segment.whitelist.items():
-            if last_segment.kind == "place":
-                final_support[limb] = _hold_name(scene, hold_)
-        last = last_segment.waypoints[-1]
-        begin = clock
-        hold(last.q, last.t, settings.final_hold)
-        phases.append(_Phase("final", len(segments) - 1, begin, clock, final_support,
-                             dict(state)))
-        self.times = np.array(times)
-        self.plan_times = np.array(plan_times)
-        self.q = np.array(qs)
-        self.phases = phases
-        self.duration = clock
-
-    def phase_at(self, t: float, hint: int) -> int:
-        index = hint
-        while index + 1 < len(self.phases) and t >= self.phases[index].end - 1e-12:
-            index += 1
-        return index
-
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
-        """(planned q, its time derivative over the interval, plan time) at replay time
-        ``t``; the derivative's base part is left as a plain difference [1/s]."""
-        times = self.times
-        if t <= times[0]:
-            return self.q[0], np.zeros(self.q.shape[1]), self.plan_times[0]
-        if t >= times[-1]:
-            return self.q[-1], np.zeros(self.q.shape[1]), self.plan_times[-1]
-        k = int(np.searchsorted(times, t, side="right")) - 1
-        span = times[k + 1] - times[k]
-        if span <= 0:
-            return self.q[k + 1], np.zeros(self.q.shape[1]), self.plan_times[k + 1]
-        s = (t - times[k]) / span
-        q = self.q[k] + s * (self.q[k + 1] - self.q[k])
-        q[3:7] /= np.linalg.norm(q[3:7])
-        rate = (self.q[k + 1] - self.q[k]) / span
-        plan_t = self.plan_times[k] + s * (self.plan_times[k + 1] - self.plan_times[k])
-        return q, rate, float(plan_t)
-
-    def grasp(self, hand: str, t: float) -> np.ndarray:
-        """The plan configuration whose finger values ``hand`` closes around at ``t``."""
-        chosen = self.grasp_q[hand][0][1]
-        for begin, q in self.grasp_q[hand]:
-            if t >= begin - 1e-12:
-                chosen = q
-        return chosen
-
-
 # -- the replay -----------------------------------------------------------------------------
 
 
@@ -813,7 +272,7 @@ class _Runner:
         self.torque = torque
         self.gui = gui
         self.progress = progress
-        self.timeline = _Timeline(scene, plan, settings)
+        self.timeline = Timeline(scene, plan, settings)
         robot = scene.robot
         self.hands = [name for name, limb in robot.limbs.items() if limb.is_hand]
         q0 = plan.segments[0].waypoints[0].q
@@ -870,7 +329,7 @@ class _Runner:
 
     # -- control ---------------------------------------------------------------------------
 
-    def _targets(self, t: float, phase: _Phase) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+    def _targets(self, t: float, phase: Phase) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                        float]:
         q, rate, plan_t = self.timeline.sample(t)
         targets = q[self.servo_plan].copy()
@@ -951,7 +410,7 @@ class _Runner:
         return self._result(samples, failure, predictions, grip, wall, simulated,
                             steps)
 
-    def _sample(self, t: float, phase: _Phase, online_strength_ratio) -> ReplaySample:
+    def _sample(self, t: float, phase: Phase, online_strength_ratio) -> ReplaySample:
         sim = self.simulation
         scene = self.scene
         q_plan, _, plan_t = self.timeline.sample(t)
@@ -1022,7 +481,7 @@ class _Runner:
                   for limb in normal}
         return forces, use
 
-    def _check(self, sample: ReplaySample, phase: _Phase, away_since, tracking_since):
+    def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since):
         physics = self.settings.physics
         t = sample.time
         moves = self._move_of_segment()
@@ -1081,12 +540,12 @@ class _Runner:
 
     def _move_of_segment(self) -> dict[int, int]:
         if not hasattr(self, "_move_table"):
-            self._move_list = _moves(self.plan)
+            self._move_list = plan_moves(self.plan)
             self._move_table = {i: k for k, (_, a, b) in enumerate(self._move_list)
                                 for i in range(a, b + 1)}
         return self._move_table
 
-    def _where(self, phase: _Phase) -> str:
+    def _where(self, phase: Phase) -> str:
         segment = self.plan.segments[phase.segment]
         move = self._move_of_segment().get(phase.segment)
         limb = segment.moving_limb or "no limb"

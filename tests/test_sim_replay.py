@@ -26,7 +26,7 @@ from sim.replay import (
     predicted_ratios,
     replay,
 )
-from sim.replay import _Timeline as Timeline
+from sim.replay_timeline import Timeline
 from sim.settings import SimSettings
 from stability import evaluate
 
