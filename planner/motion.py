@@ -101,7 +101,9 @@ class MotionOptions:
         padding: Ambient bounds extend this far beyond start and goal per coordinate
             [m for the base, rad otherwise]; joint-limit-wide bounds make projection-based
             sampling waste its time far from the motion.
-        simplify_time: Budget of OMPL's path simplification [s].
+        max_checks: Budget of state-validity checks per motion: the planner stops at this
+            count (or at ``time_limit``, whichever comes first), so a seed gives the same
+            motion however busy the machine is, unless the time limit ends it first.
         delta: Step of the projected space's manifold traversal [-] (OMPL's default 0.05).
     """
 
@@ -109,12 +111,15 @@ class MotionOptions:
     time_limit: float = 10.0
     margin: float = 0.008
     padding: float = 0.3
-    simplify_time: float = 1.0
+    max_checks: int = 8000
     delta: float = 0.05
 
     def __post_init__(self) -> None:
         get_planner(self.planner)
-        for name in ("time_limit", "padding", "simplify_time", "delta"):
+        if isinstance(self.max_checks, bool) or not isinstance(self.max_checks, int) or \
+                self.max_checks < 1:
+            raise PlannerInputError("max_checks", self.max_checks, "an integer >= 1")
+        for name in ("time_limit", "padding", "delta"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                 math.isfinite(value) and value > 0
@@ -234,7 +239,7 @@ class MotionPlanner:
                                          time_limit or options.time_limit)
         if raw is None:
             return failed("timeout", f"no path within {time_limit or options.time_limit:g} s "
-                          f"({status})", None, margin)
+                          f"or {options.max_checks} state checks ({status})", None, margin)
         dense = densify(raw, kinematics)
         if dense is None:
             return failed("projection", "densifying the path could not stay on the holds",
@@ -291,14 +296,21 @@ class MotionPlanner:
         goal.copy([float(v) for v in goal_x])
         setup.setStartAndGoalStates(start, goal)
         setup.setPlanner(get_planner(options.planner)(information))
-        status = setup.solve(float(time_limit))
+        deadline = time.perf_counter() + float(time_limit)
+
+        def exhausted() -> bool:
+            return (counts["validity_checks"] >= options.max_checks
+                    or time.perf_counter() >= deadline)
+
+        status = setup.solve(ob.PlannerTerminationCondition(exhausted))
         text = status.asString()
         stats = {"projections": constraint.projections,
                  "projection_time": constraint.projection_time, **counts}
         if not setup.haveExactSolutionPath():
             return None, stats, text
-        setup.simplifySolution(options.simplify_time)
         path = setup.getSolutionPath()
+        # simplification to completion (not for a time): the same path for the same seed
+        setup.getPathSimplifier().simplifyMax(path)
         states = [np.array([path.getState(i)[k] for k in range(dimension)])
                   for i in range(path.getStateCount())]
         stats = {"projections": constraint.projections,

@@ -112,3 +112,28 @@ def test_validate_catches_a_colliding_and_an_unstable_waypoint(tmp_path, caged_s
     assert "2 invalid" in out
     assert "left_lower_leg / rung_3" in out
     assert "lp strength ratio" in out
+
+
+@pytest.mark.slow
+def test_plan_is_deterministic_for_a_seed(tmp_path):
+    """Two processes, one seed, one move: the same waypoints (OMPL stops on a count of
+    state checks and simplifies to completion, not for a time)."""
+    import subprocess
+    import sys
+
+    start = "left_hand=4,right_hand=4,left_foot=ground,right_foot=ground"
+    goal = "left_hand=4,right_hand=4,left_foot=1,right_foot=ground"
+    plans = []
+    for name in ("a.json", "b.json"):
+        out = tmp_path / name
+        done = subprocess.run(
+            [sys.executable, "-m", "rung", "plan", "--from", start, "--to", goal,
+             "--seed", "3", "--time-limit", "120", "--out", str(out)],
+            capture_output=True, text=True, timeout=600, check=False)
+        assert done.returncode == 0, done.stderr[-2000:]
+        plans.append(json.loads(out.read_text()))
+    first, second = plans
+    assert len(first["segments"]) == len(second["segments"])
+    for a, b in zip(first["segments"], second["segments"], strict=True):
+        assert [w["q"] for w in a["waypoints"]] == [w["q"] for w in b["waypoints"]]
+        assert [w["t"] for w in a["waypoints"]] == [w["t"] for w in b["waypoints"]]
