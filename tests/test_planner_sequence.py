@@ -95,3 +95,16 @@ def test_bad_goals(caged_scene):
         planner.plan(13)
     with pytest.raises(PlannerInputError, match="all four limbs"):
         planner.plan(Stance(left_hand=OnRung(5)))
+
+
+def test_down_climb(caged_scene):
+    high = Stance(left_hand=OnRung(8), right_hand=OnRung(8), left_foot=OnRung(4),
+                  right_foot=OnRung(4))
+    planner = _planner(caged_scene)
+    planner.start = lambda stance=None: (high, np.zeros(caged_scene.model.nq))
+    climb = planner.plan(1)
+    assert climb.success
+    final = climb.stances[-1]
+    assert final.left_foot == OnRung(1) and final.right_foot == OnRung(1)
+    levels = [s.left_foot.index + s.right_foot.index for s in climb.stances]
+    assert levels[-1] < levels[0]
