@@ -52,7 +52,7 @@ class ClimbOptions:
     weight: float = 2.0
     reach_min: float = 0.75
     reach_max: float = 1.35
-    max_evaluations: int = 40
+    max_evaluations: int = 80
     start_hand_height: float = 1.2
     move: MoveOptions = field(default_factory=MoveOptions)
 

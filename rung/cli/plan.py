@@ -43,8 +43,8 @@ def add_parser(subparsers) -> None:
                              "the valid ones)")
     parser.add_argument("--time-limit", type=bounded_float(0.0, 600.0, unit="s"), default=10.0,
                         metavar="T", help="seconds per motion plan, in (0, 600] (default 10)")
-    parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=40, metavar="N",
-                        help="moves the search may plan before it gives up (default 40)")
+    parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=80, metavar="N",
+                        help="moves the search may plan before it gives up (default 80)")
     parser.add_argument("--out", required=True, metavar="FILE",
                         help="plan file to write (.json); missing folders are created")
     parser.set_defaults(func=run)
