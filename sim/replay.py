@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.replay_timeline import Phase, Timeline, plan_moves
+from sim.replay_timeline import Phase, Timeline, hold_name, plan_moves
 from sim.replay_verdicts import (
     FAILURE_KINDS,
     PHASES,
@@ -294,9 +294,22 @@ class _Runner:
             self.body = np.array([i for i, n in enumerate(servo) if n not in fingers])
             self.joints = tuple(servo[i] for i in self.body)
             self.joint_limb = {}
+            chains = {limb.name: set(_chain_joints(scene, limb.pad_frame))
+                      for limb in robot.limbs.values()}
             for limb in robot.limbs.values():
                 for joint in _chain_joints(scene, limb.pad_frame):
                     self.joint_limb.setdefault(joint, limb.name)
+            #: per limb: servo slots of the joints only its chain has (no waist, no fingers)
+            self.limb_slots = {}
+            for name, chain in chains.items():
+                shared = set().union(*(c for other, c in chains.items() if other != name))
+                self.limb_slots[name] = np.array(
+                    [i for i, n in enumerate(servo) if n in chain and n not in shared
+                     and n not in fingers], dtype=int)
+            #: guarded place: limb -> its chain's targets frozen at touch-down
+            self.frozen: dict[str, np.ndarray] = {}
+            #: ... and after the place, the offset from the plan they keep until it moves
+            self.offsets: dict[str, np.ndarray] = {}
             model = scene.model
             lower = np.array([model.lowerPositionLimit[robot.joint_q_index(n)] for n in servo])
             upper = np.array([model.upperPositionLimit[robot.joint_q_index(n)] for n in servo])
@@ -346,7 +359,45 @@ class _Runner:
             elif mode == "open":
                 targets[slots] = self.lower[slots]
                 velocities[slots] = 0.0
+        for limb, offset in self.offsets.items():
+            targets[self.limb_slots[limb]] += offset
+        for limb, frozen in self.frozen.items():
+            targets[self.limb_slots[limb]] = frozen
+            velocities[self.limb_slots[limb]] = 0.0
         return q, targets, velocities, plan_t
+
+    def _guard(self, t: float, previous: Phase, phase: Phase) -> None:
+        """Guarded place at a phase change: a limb frozen at touch-down keeps that offset
+        from the plan once its place ends, until it moves again."""
+        if previous is phase:
+            return
+        for limb in list(self.frozen):
+            if phase.segment != previous.segment or phase.name != "track":
+                end = self.plan.segments[previous.segment].waypoints[-1].q
+                planned = end[self.servo_plan[self.limb_slots[limb]]]
+                self.offsets[limb] = self.frozen.pop(limb) - planned
+                logger.debug("guarded place: %s keeps %s rad from the plan", limb,
+                             np.round(self.offsets[limb], 4))
+        moving = self.plan.segments[phase.segment].moving_limb
+        if phase.name in ("open", "track") and moving in self.offsets and (
+            self.plan.segments[phase.segment].kind != "place"
+        ):
+            del self.offsets[moving]
+
+    def _touch_down(self, t: float, phase: Phase, sample: ReplaySample) -> None:
+        """Freeze a placing limb's chain at the targets it has when it touches its hold."""
+        if not self.settings.guarded_place or phase.name != "track":
+            return
+        segment = self.plan.segments[phase.segment]
+        limb = segment.moving_limb
+        if segment.kind != "place" or limb is None or limb in self.frozen:
+            return
+        hold = segment.whitelist.holds.get(limb)
+        if hold is None or hold_name(self.scene, hold) not in sample.touching.get(limb, ()):
+            return
+        _, targets, _, _ = self._targets(t, phase)
+        self.frozen[limb] = targets[self.limb_slots[limb]].copy()
+        logger.debug("guarded place: %s touched down at %.3f s", limb, t)
 
     # -- the loop --------------------------------------------------------------------------
 
@@ -377,7 +428,9 @@ class _Runner:
                 if sim.pinned:
                     sim.release()
                 t = (steps - pin_steps) * dt
+                previous = timeline.phases[phase_index]
                 phase_index = timeline.phase_at(t, phase_index)
+                self._guard(t, previous, timeline.phases[phase_index])
                 _, targets, velocities, _ = self._targets(t, timeline.phases[phase_index])
                 sim.track(targets, velocities)
             sim.step()
@@ -397,6 +450,7 @@ class _Runner:
             phase = timeline.phases[phase_index]
             sample = self._sample(t_after, phase, online_strength_ratio)
             samples.append(sample)
+            self._touch_down(t_after, phase, sample)
             if failure is None:
                 failure, away_since, tracking_since = self._check(
                     sample, phase, away_since, tracking_since)

@@ -51,6 +51,11 @@ class ReplaySettings:
         tracking_after: A tracking error must last this long to fail the replay [s].
         after_failure: Simulated time kept after the first failure, so the record shows what
             followed [s].
+        guarded_place: A placing limb stops at touch-down: once it touches its new hold,
+            its own joints keep the targets they had (and that offset from the plan until
+            the limb moves again), so servo sag under three-point support does not become a
+            push that lifts the body off its other holds (measured: without it the
+            planner's first move ended with both hands rocking off rung 4).
         friction_check: The plan's contacts are also evaluated with every friction
             coefficient scaled by this [-]: lp's strength ratio scales force caps, not
             friction, and a plan at ratio 0.69 slipped in physics where 0.9 mu gave it 1.05.
@@ -66,6 +71,7 @@ class ReplaySettings:
     tracking_after: float = 0.1
     after_failure: float = 0.5
     friction_check: float = 0.9
+    guarded_place: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -78,6 +84,9 @@ class ReplaySettings:
             ):
                 raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
                                                  "a finite number >= 0 [s or rad]")
+        if not isinstance(self.guarded_place, bool):
+            raise ReplayInputError.for_field("ReplaySettings.guarded_place",
+                                             self.guarded_place, "true or false")
         if isinstance(self.friction_check, bool) or not isinstance(
             self.friction_check, (int, float)) or not 0 < self.friction_check <= 1:
             raise ReplayInputError.for_field("ReplaySettings.friction_check",
@@ -100,6 +109,7 @@ class ReplaySettings:
             "tracking_after": self.tracking_after,
             "after_failure": self.after_failure,
             "friction_check": self.friction_check,
+            "guarded_place": self.guarded_place,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -132,6 +142,8 @@ class ReplaySettings:
              "a tracking error must last this long"),
             ("after_failure", f"{self.after_failure:g} s",
              "simulated after the first failure, to record what followed"),
+            ("guarded_place", "on" if self.guarded_place else "off",
+             "a placing limb stops where it touches its hold"),
             ("friction_check", f"{self.friction_check:g} mu",
              "plan also evaluated with less friction (lp's ratio does not scale friction)"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
