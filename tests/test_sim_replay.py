@@ -367,3 +367,41 @@ def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
     assert f"move {failure.move}" in cut.reason
     nominal = replay(None, plan, settings=settings)
     assert nominal.completed, nominal.reason
+
+
+@pytest.fixture(scope="module")
+def planned_move():
+    """The planner's first move of the default climb (feet on the ground, hands on the rung
+    it chooses), as a plan file would hold it; skipped when the planner cannot run here."""
+    try:
+        from planner import ClimbPlanner
+        from planner.assemble import build_plan
+    except ImportError as error:
+        pytest.skip(f"the planner is not available: {error}")
+    scene = Scene.load("ladder_caged")
+    planner = ClimbPlanner(scene)
+    start, _ = planner.start()
+
+    def one_move(stance: Stance) -> bool:
+        return stance != start
+
+    climb = planner.plan(one_move)
+    assert climb.success, climb.failure_text()
+    return build_plan(scene, climb, scene_name="ladder_caged")
+
+
+@pytest.mark.slow
+def test_planned_move_replays_to_completion(planned_move):
+    plan = planned_move
+    assert len(plan.moves) == 1
+    result = replay(None, plan)
+    assert result.completed, result.reason
+    limb = plan.moves[0].limb
+    target = plan.stances[plan.moves[0].to_stance].holds[limb]
+    name = "ground" if target.ground else f"rung_{target.rung}"
+    final = [s for s in result.samples if s.phase == "final"]
+    assert final and all(name in s.touching[limb] for s in final[-10:])
+    stored = [max(w.strength_ratio for w in s.waypoints) for s in plan.segments]
+    assert [v.predicted_ratio for v in result.segments] == pytest.approx(stored)
+    assert [v.predicted_ratio_at_torque for v in result.segments] == pytest.approx(stored,
+                                                                                   rel=1e-6)
