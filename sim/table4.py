@@ -19,6 +19,7 @@ scaled 6-9x (Table IV), i.e. predicted / physical of 6-9. Every constant is in
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import logging
 import math
 from dataclasses import dataclass
@@ -52,8 +53,9 @@ class Table4Config:
         candidates: IK candidates asked for; every accepted one is a pose of the study.
         loads: Pelvis forces as fractions of m g, (x, y, z), x away from the ladder
             negative; (0, 0, 0) is gravity only.
-        torque_range: PyBullet search interval, as multiples of the robot file's finger
-            torque (low end, high end) [-].
+        torque_grid: PyBullet's torque sweep, multiples of the robot file's finger torque,
+            ascending from 0 [-]; the threshold is refined by bisection below the first
+            that holds.
         tolerance: PyBullet bisection stops when high / low - 1 is below this [-].
         prediction_range: Estimator search interval, multiples of the robot file's torque.
         prediction_tolerance: Estimator bisection's relative bracket [-].
@@ -73,7 +75,7 @@ class Table4Config:
         (0.4, 0.0, 0.0),
         (0.4, 0.0, 0.2),
     )
-    torque_range: tuple[float, float] = (0.01, 4.0)
+    torque_grid: tuple[float, ...] = (0.0, 0.01, 0.03, 0.1, 0.3, 0.6, 1.0, 2.0, 4.0)
     tolerance: float = 0.1
     prediction_range: tuple[float, float] = (1e-4, 1e3)
     prediction_tolerance: float = 1e-3
@@ -90,7 +92,12 @@ class Table4Config:
             raise SimInputError(f"Table4Config.candidates must be >= 1, got {self.candidates!r}")
         if not self.loads or any(len(load) != 3 for load in self.loads):
             raise SimInputError(f"Table4Config.loads must be (x, y, z) triples, got {self.loads!r}")
-        for name in ("torque_range", "prediction_range"):
+        grid = self.torque_grid
+        if len(grid) < 2 or grid[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(grid)):
+            raise SimInputError(
+                f"Table4Config.torque_grid must ascend from 0, got {self.torque_grid!r}"
+            )
+        for name in ("prediction_range",):
             low, high = getattr(self, name)
             if not 0 < low < high:
                 raise SimInputError(
@@ -105,6 +112,7 @@ class Table4Config:
         return cls(
             candidates=1,
             loads=((0.0, 0.0, 0.0), (-0.6, 0.0, 0.8)),
+            torque_grid=(0.0, 0.03, 0.3, 1.0),
             tolerance=0.3,
             hold_time=1.0,
             grid_x=(-0.6, 0.0, 0.4),
@@ -124,9 +132,9 @@ class Table4Config:
                 "lifts with a pull away from the ladder (-x), pushes towards it (+x)",
             ),
             (
-                "torque_range",
-                f"{self.torque_range[0]:g}-{self.torque_range[1]:g} x",
-                "PyBullet search, around the robot file's torque",
+                "torque_grid",
+                ", ".join(f"{v:g}" for v in self.torque_grid) + " x",
+                "PyBullet sweep from limp to 4x the robot file's torque (not monotone: see rows)",
             ),
             ("tolerance", f"{100 * self.tolerance:g} %", "PyBullet bracket (log bisection)"),
             ("hold_time", f"{self.hold_time:g} s", "PyBullet hold per trial"),
@@ -177,12 +185,19 @@ def least_predicted_grip(contacts, limits, com, mass, method, wrench, config) ->
     if at_zero <= 1.0:
         return {"low": None, "high": 0.0}
     low, high = config.prediction_range
+    refused = []
+
+    def unsupported(log_grip: float) -> bool:
+        value = ratio(math.exp(log_grip))
+        if math.isnan(value):
+            refused.append(log_grip)
+        return value > 1.0
+
     weak, strong = bisect(
-        lambda log_grip: ratio(math.exp(log_grip)) > 1.0,
-        math.log(low),
-        math.log(high),
-        math.log(1.0 + config.prediction_tolerance),
+        unsupported, math.log(low), math.log(high), math.log(1.0 + config.prediction_tolerance)
     )
+    if refused:  # the method refused somewhere in the search: no threshold from it
+        return {"low": math.nan, "high": math.nan}
     if weak is None:  # supported already at the range's low end
         return {"low": 0.0, "high": low}
     if strong is None:
@@ -219,29 +234,31 @@ def study_pose_load(scene_config, q, stance_text, com, mass, load, config, setti
         )
         return result.held
 
-    # The physical threshold: holding at 0 torque first, then log bisection.
-    if holds(0.0):
-        physical = {"low": None, "high": 0.0}
+    # The physical threshold: the declared torque grid first (holding need not be monotone in
+    # the torque: a strong squeeze can push a hand off its rung), then log bisection between
+    # the first grid torque that holds and the one below it.
+    grid = [(grip, holds(grip)) for grip in config.torque_grid]
+    first = next((i for i, (_, held) in enumerate(grid) if held), None)
+    if first is None:
+        physical = {"low": config.torque_grid[-1], "high": None}
+    elif first == 0:
+        physical = {"low": None, "high": config.torque_grid[0]}
     else:
-        low, high = config.torque_range
-        weak, strong = bisect(
-            lambda log_grip: not holds(math.exp(log_grip)),
-            math.log(low),
-            math.log(high),
-            math.log(1.0 + config.tolerance),
-        )
-        if weak is None:
-            physical = {"low": 0.0, "high": low}
-        elif strong is None:
-            physical = {"low": high, "high": None}
+        below, above = grid[first - 1][0], grid[first][0]
+        if below == 0.0:
+            physical = {"low": 0.0, "high": above}
         else:
-            physical = {"low": math.exp(weak), "high": math.exp(strong)}
-    # Bisection assumes holding is monotone in the torque: check it above the threshold, at
-    # the robot file's torque and at the range's top (trials the bisection did not make).
-    if physical["high"] is not None:
-        for grip in (1.0, config.torque_range[1]):
-            if grip > physical["high"] and all(t["grip"] != grip for t in trials):
-                holds(grip)
+            weak, strong = bisect(
+                lambda log_grip: not holds(math.exp(log_grip)),
+                math.log(below),
+                math.log(above),
+                math.log(1.0 + config.tolerance),
+            )
+            # the ends are known from the grid (fails at below, holds at above)
+            physical = {
+                "low": below if weak is None else math.exp(weak),
+                "high": above if strong is None else math.exp(strong),
+            }
     contradicting = [
         t
         for t in trials
@@ -453,6 +470,10 @@ def _markdown(data: dict, settings_section: str) -> str:
             "",
             markdown_table(header, table),
             "",
+            "## PyBullet on the torque grid (held / slipped / fell)",
+            "",
+            _grid_outcomes(data),
+            "",
             "## predicted / physical (range from the brackets)",
             "",
             markdown_table(["pose", "load [m g]"] + methods, ratio_table),
@@ -478,8 +499,8 @@ def figure(data: dict):
     import matplotlib.pyplot as plt
 
     nominal = data["nominal_finger_torque"]
-    floor = data["config"]["torque_range"][0] * nominal / 2
-    ceiling = max(data["config"]["torque_range"][1], 10.0) * nominal * 2
+    floor = data["config"]["torque_grid"][1] * nominal / 2
+    ceiling = max(data["config"]["torque_grid"][-1], 10.0) * nominal * 2
 
     def shown(bracket):
         middle = _middle(bracket)
@@ -490,9 +511,7 @@ def figure(data: dict):
     fig, axis = plt.subplots(figsize=(6, 5))
     markers = dict(zip(data["rows"][0]["predicted"], "os^vD", strict=False))
     for method, marker in markers.items():
-        points = [
-            (shown(row["physical"]), shown(row["predicted"][method])) for row in data["rows"]
-        ]
+        points = [(shown(row["physical"]), shown(row["predicted"][method])) for row in data["rows"]]
         points = [p for p in points if None not in p]
         if points:
             x, y = zip(*points, strict=True)
@@ -507,6 +526,20 @@ def figure(data: dict):
     axis.set_title("Least finger torque per pose and load")
     axis.legend(fontsize=8)
     return fig
+
+
+def _grid_outcomes(data: dict) -> str:
+    nominal = data["nominal_finger_torque"]
+    grid = data["config"]["torque_grid"]
+    rows = []
+    for row in data["rows"]:
+        seen = {t["grip"]: t for t in row["trials"]}
+        cells = []
+        for grip in grid:
+            trial = seen.get(grip)
+            cells.append("-" if trial is None else trial["reason"].split(":", 1)[0])
+        rows.append([row["pose"], ", ".join(f"{v:g}" for v in row["load"])] + cells)
+    return markdown_table(["pose", "load [m g]"] + [f"{g * nominal:.3g} N m" for g in grid], rows)
 
 
 def _grid_table(data: dict) -> str:
@@ -537,7 +570,7 @@ def _findings(data: dict, methods: list[str]) -> list[str]:
     broken = [r for r in rows if not r["monotone"]]
     lines.append(
         f"- Holding was monotone in the torque in {len(rows) - len(broken)} of {len(rows)} "
-        "pairs (checked at the robot file's torque and the range's top)"
+        "pairs (over the torque grid)"
         + (
             "; not in: "
             + ", ".join(f"pose {r['pose']} load {r['load']}" for r in broken)
@@ -549,8 +582,8 @@ def _findings(data: dict, methods: list[str]) -> list[str]:
     unheld = [r for r in rows if r["physical"]["high"] is None]
     if unheld:
         lines.append(
-            f"- {len(unheld)} pair(s) do not hold even at the search range's top "
-            f"({data['config']['torque_range'][1]:g} x the robot file's torque)."
+            f"- {len(unheld)} pair(s) hold at no torque of the grid (up to "
+            f"{data['config']['torque_grid'][-1]:g} x the robot file's torque)."
         )
     for method in methods:
         values = [r[method]["value"] for r in data["ratios"] if r[method]["value"] is not None]

@@ -95,8 +95,10 @@ def test_ratio_row_divides_the_brackets():
 def test_config_rejects_bad_constants():
     from sim.errors import SimInputError
 
-    with pytest.raises(SimInputError, match="torque_range"):
-        Table4Config(torque_range=(1.0, 0.5))
+    with pytest.raises(SimInputError, match="torque_grid"):
+        Table4Config(torque_grid=(0.0, 1.0, 0.5))
+    with pytest.raises(SimInputError, match="torque_grid"):
+        Table4Config(torque_grid=(0.1, 1.0))
     with pytest.raises(SimInputError, match="loads"):
         Table4Config(loads=((0.0, 0.0),))
     assert any(load == (0.0, 0.0, 0.0) for load in CONFIG.loads)  # gravity only included
@@ -106,7 +108,13 @@ def test_config_rejects_bad_constants():
 def test_physical_bracket_checked_by_fresh_holds(caged_scene, pose):
     """Independent of the bisection's own trials: a fresh hold 10 % above the bracket holds,
     one 10 % below it (when above 0) does not."""
-    config = Table4Config(candidates=1, loads=((-0.4, 0.0, 0.5),), tolerance=0.2, hold_time=1.0)
+    config = Table4Config(
+        candidates=1,
+        loads=((-0.4, 0.0, 0.5),),
+        torque_grid=(0.0, 0.03, 0.3, 1.0),
+        tolerance=0.3,
+        hold_time=1.0,
+    )
     settings = SimSettings(hold_time=config.hold_time)
     result = study_pose_load(
         caged_scene.config,
@@ -134,7 +142,8 @@ def test_physical_bracket_checked_by_fresh_holds(caged_scene, pose):
             external_force=force,
         ).held
 
-    assert holds(max(physical["high"], 0.01) * 1.1)
+    # a fresh hold just above the bracket holds; just below it (when above 0) does not
+    assert holds(physical["high"] * 1.05 if physical["high"] else 0.0)
     if physical["low"]:
-        assert not holds(physical["low"] / 1.1)
+        assert not holds(physical["low"] / 1.05)
     assert set(result["predicted"]) >= {"lp", "hull", "cone", "minkowski", "lp (engine contacts)"}
