@@ -153,7 +153,7 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
     table.add_row("projection onto 3 holds (18 rows)", f"{numbers['projection_us']:.0f}")
     table.add_row("validity check, region", f"{numbers['validity_region_us']:.0f}")
     table.add_row("validity check, lp", f"{numbers['validity_lp_us']:.0f}")
-    table.add_row("checker build (region, collision pairs) [ms]",
+    table.add_row("checker build: CoM region and collision pairs (ms, not us)",
                   f"{numbers['checker_build_ms']:.1f}")
     console.print(table)
     rows = []
@@ -168,9 +168,11 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
             err.print(f"  {'planned' if result['success'] else 'failed'} in "
                       f"{result['time']:.1f} s; {result.get('failure') or ''}")
     summary = Table(title=f"climbs on {count} seeded variants of the default ladder")
+    from rich.markup import escape
+
     for column in ("goal", "success", "valid plans", "median climb [s]", "foot move [s]",
                    "hand move [s]", "failed moves"):
-        summary.add_column(column, justify="right")
+        summary.add_column(escape(column), justify="right")
     for goal in goals:
         mine = [r for r in rows if r["goal"] == goal]
         planned = [r for r in mine if r["success"]]
