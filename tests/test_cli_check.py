@@ -65,7 +65,10 @@ def test_unknown_method_is_rejected_by_the_parser(capsys):
 
 
 def test_unknown_benchmark_lists_the_valid_names(capsys):
+    from rung.cli.bench import BENCHMARKS
+
     assert main(["bench", "nothing"]) == 2
     assert capsys.readouterr().err == (
-        "rung bench: error: unknown benchmark 'nothing'; valid names: stability, scene, ik\n"
+        f"rung bench: error: unknown benchmark 'nothing'; valid names: {', '.join(BENCHMARKS)}\n"
     )
+    assert list(BENCHMARKS)[:3] == ["stability", "scene", "ik"]
