@@ -347,6 +347,10 @@ def parse_override(text: str) -> tuple[str, object]:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+    except RecursionError as error:
+        raise SceneConfigError(
+            f"--set {key}: the value nests arrays or tables too deeply to read"
+        ) from error
     return key, value
 
 

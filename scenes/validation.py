@@ -186,3 +186,5 @@ def read_toml(path: Path, error_class) -> dict:
         raise error_class(f"cannot read {path}: {error.strerror}") from error
     except tomllib.TOMLDecodeError as error:
         raise error_class(f"{path}: not valid TOML: {error}") from error
+    except RecursionError as error:
+        raise error_class(f"{path}: arrays or tables nest too deeply to read") from error

@@ -268,3 +268,22 @@ def test_a_scene_near_the_part_bound_loads_in_seconds():
     parts = [o for o in scene.world.objects if o.kind in ("rung", "rail", "hoop", "bar")]
     assert 900 <= len(parts) <= 1000
     assert elapsed < 30.0, f"{elapsed:.1f} s"
+
+
+def test_deeply_nested_toml_is_a_named_error(tmp_path):
+    path = _scene_file(tmp_path, "[ladder]\nrung_spacing = " + "[" * 100_000 + "]" * 100_000)
+    with pytest.raises(SceneConfigError) as info:
+        load_scene_config(path)
+    assert str(info.value) == f"{path}: arrays or tables nest too deeply to read"
+    with pytest.raises(SceneConfigError) as info:
+        parse_override("ladder.rung_spacing=" + "[" * 100_000 + "]" * 100_000)
+    assert str(info.value) == (
+        "--set ladder.rung_spacing: the value nests arrays or tables too deeply to read"
+    )
+
+
+def test_toml_infinity_and_overflow_are_refused():
+    for text in ("inf", "nan", "1e400"):
+        with pytest.raises(SceneConfigError, match=r"ladder\.rung_spacing = (inf|nan): expected "
+                                                    r"a number in \(0\.15, 0\.6\]"):
+            load_scene_config("ladder_caged", [f"ladder.rung_spacing={text}"])
