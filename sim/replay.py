@@ -62,6 +62,7 @@ __all__ = [
     "ReplaySettings",
     "SegmentVerdict",
     "check_plan_scene",
+    "move_plan",
     "predicted_ratios",
     "replay",
     "scene_of_plan",
@@ -161,6 +162,26 @@ def scene_of_plan(plan):
     scene = Scene.load(plan.scene, overrides=list(plan.overrides))
     check_plan_scene(scene, plan)
     return scene
+
+
+def move_plan(plan, index: int):
+    """The plan of move ``index`` alone (its segments, the same stances and scene), to replay
+    each move of a climb from its own start, whatever happened to the moves before it.
+
+    Raises:
+        ReplayInputError: ``index`` is not a move of the plan.
+    """
+    from dataclasses import replace
+
+    moves = plan_moves(plan)
+    if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(moves):
+        raise ReplayInputError.for_field("move", index, f"a move index 0..{len(moves) - 1}")
+    _, first, last = moves[index]
+    segments = plan.segments[first:last + 1]
+    summary = ()
+    if plan.moves and len(plan.moves) == len(moves):
+        summary = (replace(plan.moves[index], segments=(0, last - first)),)
+    return replace(plan, segments=segments, moves=summary, complete=True, failure=None)
 
 
 # -- predictions ----------------------------------------------------------------------------

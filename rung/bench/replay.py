@@ -8,9 +8,11 @@
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
    to both feet on rung 4 with ``planner.ClimbPlanner`` and replayed at the robot file's finger
-   torque. Every move that fails in physics is listed with its predicted strength ratio (the
-   plan's, and recomputed from the plan's contacts) and the measured one, so the gap between
-   plan and physics is measured. At most :data:`MAX_VARIANTS` variants.
+   torque, whole, and then move by move (each move alone from its own start, so the moves
+   after a failure are measured too). Every move that fails in physics is listed with its
+   predicted strength ratio (the plan's, recomputed from the plan's contacts, and at 0.9 of
+   the friction) and the measured one, so the gap between plan and physics is measured. At
+   most :data:`MAX_VARIANTS` variants.
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def run(*, repeats: int) -> None:
     from rung.cli.common import add_row, import_quietly, table
 
     import_quietly("pybullet")
-    from sim.replay import ReplaySettings, replay, scene_of_plan
+    from sim.replay import ReplaySettings, move_plan, replay, scene_of_plan
     from sim.replay_fixture import foot_move_plan
 
     console = Console(width=170)
@@ -116,14 +118,22 @@ def run(*, repeats: int) -> None:
         right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
                "worst measured", "replay wall [s]"),
     )
+    friction = f"at {settings.friction_check:g} mu"
     failures = table(
-        "moves that failed in physics: predicted (plan) vs measured (engine) strength ratio",
-        ("variant", "move", "limb", "predicted", "recomputed",
-         f"at {settings.friction_check:g} mu", "measured", "failure"),
-        right=("move", "predicted", "recomputed", f"at {settings.friction_check:g} mu",
-               "measured"),
+        "every move replayed alone from its own start (the climb's moves after a failure are "
+        "measured too): moves that failed, predicted (plan) vs measured (engine) ratio",
+        ("variant", "move", "limb", "predicted", "recomputed", friction, "measured",
+         "failure"),
+        right=("move", "predicted", "recomputed", friction, "measured"),
     )
-    planned = completed = 0
+    margins = table(
+        "moves alone: completion against the plan's friction margin",
+        ("variant", f"moves with {friction} <= 1", "completed", f"moves with {friction} > 1",
+         "completed "),
+        right=(f"moves with {friction} <= 1", "completed", f"moves with {friction} > 1",
+               "completed "),
+    )
+    planned = completed = moves_total = moves_done = 0
     for index, overrides in enumerate(variants(count)):
         label = "default" if not overrides else f"v{index}"
         status.print(f"replay bench: planning {label} {' '.join(overrides)}")
@@ -153,14 +163,27 @@ def run(*, repeats: int) -> None:
                 _ratio(max(m.predicted_ratio for m in outcome.moves)),
                 _ratio(max(measured) if measured else math.nan), f"{outcome.wall_time:.0f}",
                 outcome.reason[:70])
-        for move in outcome.moves:
-            if move.status == "failed":
-                add_row(failures, label, move.index, move.limb or "-",
+        counts = {True: [0, 0], False: [0, 0]}  # margin ok -> [moves, completed]
+        for index_move in range(len(outcome.moves)):
+            status.print(f"replay bench: {label} move {index_move} alone")
+            alone = replay(variant, move_plan(plan, index_move), settings=settings)
+            move = alone.moves[0]
+            moves_total += 1
+            moves_done += alone.completed
+            margin_ok = move.predicted_ratio_low_friction <= 1.0
+            counts[margin_ok][0] += 1
+            counts[margin_ok][1] += alone.completed
+            if not alone.completed:
+                add_row(failures, label, index_move, move.limb or "-",
                         _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
                         _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio),
-                        "" if move.failure is None else move.failure.reason[:90])
+                        alone.reason[:100])
+        add_row(margins, label, counts[True][0], counts[True][1], counts[False][0],
+                counts[False][1])
     console.print(climbs)
     console.print(failures)
+    console.print(margins)
     rate = f"{100 * completed / planned:.0f} %" if planned else "-"
     console.print(f"completion in physics: {completed}/{planned} planned climbs ({rate}); "
-                  f"{planned}/{count} variants planned", markup=False)
+                  f"{planned}/{count} variants planned; moves replayed alone: "
+                  f"{moves_done}/{moves_total} completed", markup=False)
