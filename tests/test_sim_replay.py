@@ -23,6 +23,7 @@ from sim.replay import (
     ReplayInputError,
     ReplaySettings,
     check_plan_scene,
+    move_plan,
     predicted_ratios,
     replay,
 )
@@ -204,6 +205,19 @@ def test_fingers_open_before_a_hand_leaves_and_close_when_it_arrives(caged_scene
     # interpolation: half-way through the lift's clock, the plan time is half-way too
     _, _, plan_t = timeline.sample(phases[("track", 0)].start + 0.5)
     assert plan_t == pytest.approx(0.5)
+
+
+def test_move_plan_keeps_one_move(caged_scene):
+    plan = _hand_move_plan(caged_scene, then_foot=True)
+    second = move_plan(plan, 1)
+    assert [s.kind for s in second.segments] == ["lift"]
+    assert second.segments[0].moving_limb == "right_foot"
+    assert second.moves[0].segments == (0, 0)
+    assert second.stances == plan.stances
+    first = move_plan(plan, 0)
+    assert [s.kind for s in first.segments] == ["lift", "swing", "place"]
+    with pytest.raises(ReplayInputError, match=r"0\.\.1"):
+        move_plan(plan, 2)
 
 
 # -- the command line (fast: refused before any physics) --------------------------------------
