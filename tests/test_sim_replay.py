@@ -255,6 +255,7 @@ def test_cli_refuses_a_plan_from_another_world(tmp_path, standing_plan, capsys):
     [
         (["--video", "out.gif"], "--video"),
         (["--set", "ladder.rung_spacing=0.33"], "--set needs --scene"),
+        (["--move", "3"], "move = 3"),
     ],
 )
 def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):

@@ -41,6 +41,10 @@ def add_parser(subparsers) -> None:
         default=None,
         help="finger joint torque limit [N m], > 0 (default: the robot file's)",
     )
+    parser.add_argument(
+        "--move", type=int, default=None, metavar="INDEX",
+        help="replay only this move (0 = the first), from its own start",
+    )
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -74,7 +78,10 @@ def run(args: argparse.Namespace) -> int:
 
     plan = load_plan(args.plan)
     import_quietly("pybullet")
-    from sim.replay import replay, scene_of_plan
+    from sim.replay import move_plan, replay, scene_of_plan
+
+    if args.move is not None:
+        plan = move_plan(plan, args.move)
 
     if args.scene is None:
         scene = scene_of_plan(plan)
