@@ -137,3 +137,18 @@ def test_plan_is_deterministic_for_a_seed(tmp_path):
     for a, b in zip(first["segments"], second["segments"], strict=True):
         assert [w["q"] for w in a["waypoints"]] == [w["q"] for w in b["waypoints"]]
         assert [w["t"] for w in a["waypoints"]] == [w["t"] for w in b["waypoints"]]
+
+
+@pytest.mark.slow
+def test_a_failed_move_writes_the_partial_plan_and_exits_1(tmp_path, capsys):
+    out = tmp_path / "partial.json"
+    code = main(["plan", "--to-rung", "1", "--time-limit", "0.001", "--max-moves", "2",
+                 "--out", str(out)])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "not planned" in err and "swing failed" in err
+    data = json.loads(out.read_text())
+    assert data["complete"] is False
+    assert "swing failed" in data["failure"]
+    assert data["moves"][-1]["status"] == "failed"
+    assert main(["validate", str(out)]) == 0  # what was planned is valid (here: nothing)
