@@ -1,4 +1,5 @@
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -72,3 +73,24 @@ def test_unknown_benchmark_lists_the_valid_names(capsys):
         f"rung bench: error: unknown benchmark 'nothing'; valid names: {', '.join(BENCHMARKS)}\n"
     )
     assert list(BENCHMARKS)[:3] == ["stability", "scene", "ik"]
+
+
+def test_check_exits_1_when_the_deciding_method_says_unstable(tmp_path, capsys):
+    data = json.loads(Path(EXAMPLE).read_text())
+    data["mass"] = 480.0  # ten times the example: beyond what the capped grips hold
+    # independent of any solver: every contact's largest force (normal cap times
+    # sqrt(1 + mu^2), a hand's normal forces capped by its effector limit) cannot carry m g
+    limits = data["effector_limits"]
+    largest = sum(c["max_force"] * math.hypot(1.0, c["mu"])
+                  for c in data["contacts"] if c["effector"] not in limits)
+    largest += sum(cap * math.hypot(1.0, 0.4) for cap in limits.values())
+    assert largest < data["mass"] * 9.80665
+    path = tmp_path / "heavy.json"
+    path.write_text(json.dumps(data))
+    assert main(["check", str(path), "--method", "lp", "--json"]) == 1
+    printed = json.loads(capsys.readouterr().out)
+    verdict = printed["verdicts"]["lp"]
+    assert printed["stable"] is False and verdict["stable"] is False
+    assert verdict["strength_ratio"] == "inf" or verdict["strength_ratio"] > 1.0
+    assert main(["check", str(path)]) == 1
+    assert capsys.readouterr().out.rstrip().endswith("lp: unstable (exit status 1)")
