@@ -94,8 +94,9 @@ def run(args: argparse.Namespace) -> int:
     print(result.reason)
     print(
         f"settings: {settings.time_step * 1e3:g} ms steps, {settings.solver_iterations} solver "
-        f"iterations, friction {scene.config.friction.rungs} (rungs) / "
-        f"{scene.config.friction.ground} (ground), finger torque {result.finger_torque} N m"
+        f"iterations, effective friction (read back from PyBullet) "
+        + (", ".join(f"{mu:g} ({kind})" for kind, mu in result.friction.items()) or "none")
+        + f", finger torque {result.finger_torque:g} N m"
     )
     if ratios:
         print(
