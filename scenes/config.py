@@ -287,11 +287,7 @@ class SceneConfig:
     def __post_init__(self) -> None:
         ladder, cage = self.ladder, self.cage
         if ladder.enabled:
-            parts = ladder.rung_count + 2
-            if cage.enabled:
-                span = ladder.rail_length - cage.start_height
-                hoops = max(0, math.floor(span / cage.hoop_spacing + 1e-9) + 1)
-                parts += hoops * (cage.hoop_segments + 2) + cage.bar_count
+            parts = self.ladder_parts
             require(
                 parts <= MAX_LADDER_PARTS,
                 "cage.hoop_spacing" if cage.enabled else "ladder.rung_count",
@@ -325,6 +321,21 @@ class SceneConfig:
                 self.wall.clearance,
                 f"more than half ladder.rail_depth ({0.5 * ladder.rail_depth} m)",
             )
+
+
+    @property
+    def ladder_parts(self) -> int:
+        """Rungs, rails, hoop segments and straps, and bars the world will hold (0 without a
+        ladder): what building and collision-checking the scene costs."""
+        ladder, cage = self.ladder, self.cage
+        if not ladder.enabled:
+            return 0
+        parts = ladder.rung_count + 2
+        if cage.enabled:
+            span = ladder.rail_length - cage.start_height
+            hoops = max(0, math.floor(span / cage.hoop_spacing + 1e-9) + 1)
+            parts += hoops * (cage.hoop_segments + 2) + cage.bar_count
+        return parts
 
 
 def parse_override(text: str) -> tuple[str, object]:

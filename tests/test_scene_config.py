@@ -287,3 +287,16 @@ def test_toml_infinity_and_overflow_are_refused():
         with pytest.raises(SceneConfigError, match=r"ladder\.rung_spacing = (inf|nan): expected "
                                                     r"a number in \(0\.15, 0\.6\]"):
             load_scene_config("ladder_caged", [f"ladder.rung_spacing={text}"])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["ladder.rung_count=30", "cage.hoop_spacing=0.5"], ["cage.enabled=false"],
+     ["ladder.rung_count=7", "cage.hoop_segments=5", "cage.bar_count=3"]],
+)
+def test_the_part_count_bound_counts_what_the_world_builds(overrides):
+    config, _ = load_scene_config("ladder_caged", overrides)
+    from scenes import build_world
+
+    built = [o for o in build_world(config).objects if o.kind in ("rung", "rail", "hoop", "bar")]
+    assert config.ladder_parts == len(built)
