@@ -166,6 +166,74 @@ def test_candidate_stepper_and_stance_dropdowns_change_the_page_and_the_server(
         app.close()
 
 
+def _project(camera, point, width: int, height: int) -> np.ndarray:
+    """Pixel coordinates of a world point [m] in a perspective view of ``camera`` (a viser
+    client camera: position, look_at, up_direction, vertical fov [rad])."""
+    position = np.asarray(camera.position)
+    forward = np.asarray(camera.look_at) - position
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, np.asarray(camera.up_direction))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    offset = np.asarray(point) - position
+    depth = offset @ forward
+    half = np.tan(camera.fov / 2.0)
+    x = offset @ right / (depth * half * width / height)
+    y = offset @ up / (depth * half)
+    return np.array([(x + 1.0) / 2.0 * width, (1.0 - y) / 2.0 * height])
+
+
+def _drag(page, start: np.ndarray, end: np.ndarray, steps: int = 12) -> None:
+    page.mouse.move(*start)
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, steps):
+        page.mouse.move(*(start + s * (end - start)))
+        time.sleep(0.1)
+    page.mouse.up()
+
+
+def test_dragging_the_com_gizmo_updates_the_verdict(caged_scene, solver, server):
+    from web.robot_view import HANDLE_SCALE
+    from web.server import ViewerApp
+
+    app = ViewerApp(server, caged_scene, solver=solver, candidates=1)
+    try:
+        with browser_page(_url(server)) as page:
+            page.locator("#rung-verdict").wait_for(timeout=TIMEOUT)
+            _wait_for(lambda: len(server.get_clients()) == 1)
+            time.sleep(3.0)  # the first software-rendered frames
+            camera = next(iter(server.get_clients().values())).camera
+            width, height = page.viewport_size["width"], page.viewport_size["height"]
+            pose = app.state()
+
+            # up the gizmo's z arrow: the CoM rises; the feasible CoMs are a vertical prism,
+            # so lp's ratio stays what it was (an independent check of the drag's verdict)
+            axis = np.array([0.0, 0.0, 1.0])
+            start = _project(camera, pose.com + 0.75 * HANDLE_SCALE * axis, width, height)
+            end = _project(camera, pose.com + 1.1 * HANDLE_SCALE * axis, width, height)
+            _drag(page, start, end)
+            _wait_for(lambda: app.state().com_dragged)
+            lifted = app.state()
+            assert lifted.com[2] > pose.com[2] + 0.02
+            np.testing.assert_allclose(lifted.com[:2], pose.com[:2], atol=1e-6)
+            assert lifted.lp_ratio == pytest.approx(pose.lp_ratio, rel=1e-6)
+
+            # back along the x arrow, away from the ladder: the hands cannot hold that
+            axis = np.array([1.0, 0.0, 0.0])
+            base = lifted.com
+            start = _project(camera, base + 0.75 * HANDLE_SCALE * axis, width, height)
+            step = _project(camera, base + 0.95 * HANDLE_SCALE * axis, width, height) - start
+            # the gizmo follows the mouse's projection on the axis: 8 steps of 8 cm
+            _drag(page, start, start - 8.0 * step, steps=16)
+            _wait_for(lambda: app.state().com[0] < base[0] - 0.5)
+            state = app.state()
+            assert state.verdicts["lp"].startswith("unstable") and not state.com_in_region
+            _wait_for(lambda: _verdict_text(page, "lp") == app.state().verdicts["lp"])
+            page.get_by_text("(CoM dragged)").first.wait_for(timeout=TIMEOUT)
+    finally:
+        app.close()
+
+
 def test_timeline_step_changes_the_verdict_and_joint_edits_are_live(
         caged_scene, solver, server, plan_file):
     from web.playback import Timeline
