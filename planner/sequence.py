@@ -44,15 +44,18 @@ class ClimbOptions:
         weight: Heuristic weight of the A* [-] (1 is plain A*; larger is greedier).
         reach_min: Least height of a hand's rung above a foot's hold [m].
         reach_max: Greatest height of a hand's rung above a foot's hold [m].
-        max_evaluations: Moves planned before the search gives up.
+        max_evaluations: Moves planned by one search before it gives up.
+        start_attempts: Default starts tried (hands on the rung nearest the start height,
+            then the next) when the search from one gets stuck.
         start_hand_heights: Preferred heights of the start's hand rung [m], nearest first.
         move: Options of each move.
     """
 
     weight: float = 2.0
-    reach_min: float = 0.75
-    reach_max: float = 1.35
+    reach_min: float = 0.65
+    reach_max: float = 1.45
     max_evaluations: int = 80
+    start_attempts: int = 2
     start_hand_height: float = 1.2
     move: MoveOptions = field(default_factory=MoveOptions)
 
@@ -65,6 +68,9 @@ class ClimbOptions:
         if isinstance(self.max_evaluations, bool) or not isinstance(self.max_evaluations, int) \
                 or self.max_evaluations < 1:
             raise PlannerInputError("max_evaluations", self.max_evaluations, "an integer >= 1")
+        if isinstance(self.start_attempts, bool) or not isinstance(self.start_attempts, int) \
+                or self.start_attempts < 1:
+            raise PlannerInputError("start_attempts", self.start_attempts, "an integer >= 1")
         if not isinstance(self.move, MoveOptions):
             raise PlannerInputError("move", self.move, "a MoveOptions")
 
@@ -197,6 +203,7 @@ class ClimbPlanner:
         self.moves = MovePlanner(scene, self.options.move)
         self.progress = progress or (lambda event, data: None)
         self._cache: dict[tuple[Stance, str, object], MoveResult] = {}
+        self._start_reasons: list[str] = []
 
     # -- start -------------------------------------------------------------------------------
 
@@ -220,20 +227,29 @@ class ClimbPlanner:
                 raise PlannerError(f"the start stance {stance} has no IK solution: "
                                    f"{solution.reason}")
             return stance, solution.q
+        for candidate in self._default_starts():
+            return candidate
+        raise PlannerError("no start with the feet on the ground: " + "; ".join(
+            self._start_reasons))
+
+    def _default_starts(self) -> Iterator[tuple[Stance, np.ndarray]]:
+        """Feet on the ground, both hands on one rung, the rungs nearest
+        :attr:`ClimbOptions.start_hand_height` first (four tried), as the IK solves them."""
+        scene = self.scene
         if scene.ground is None or not scene.rungs:
             raise PlannerInputError("from", None, "a --from stance (this scene has no ground "
                                     "or no ladder for the default start)")
         rungs = sorted(range(1, len(scene.rungs) + 1),
                        key=lambda i: abs(scene.rung(i).centre[2] - self.options.start_hand_height))
-        reasons = []
+        self._start_reasons = []
         for index in rungs[:4]:
             candidate = Stance(left_hand=OnRung(index), right_hand=OnRung(index),
                                left_foot=OnGround(), right_foot=OnGround())
-            solution = solver.solve(candidate)
+            solution = self.moves.solver.solve(candidate)
             if solution.success:
-                return candidate, solution.q
-            reasons.append(f"hands on rung {index}: {solution.reason}")
-        raise PlannerError("no start with the feet on the ground: " + "; ".join(reasons))
+                yield candidate, solution.q
+            else:
+                self._start_reasons.append(f"hands on rung {index}: {solution.reason}")
 
     # -- search ------------------------------------------------------------------------------
 
@@ -298,8 +314,28 @@ class ClimbPlanner:
                 stances (then the search has no heuristic).
             start: Start stance (None: the default start).
         """
+        if start is not None:
+            start_stance, start_q = self.start(start)
+            return self._search(goal, start_stance, start_q)
+        # the default start: hands on the rung nearest the start height first; when the
+        # search gets stuck from it, the next rung the IK reaches
+        result = None
+        for attempt, (start_stance, start_q) in enumerate(self._default_starts()):
+            if attempt >= self.options.start_attempts:
+                break
+            found = self._search(goal, start_stance, start_q)
+            if found.success:
+                return found
+            if result is None or len(found.moves) > len(result.moves):
+                result = found
+        if result is None:
+            raise PlannerError("no start with the feet on the ground: " + "; ".join(
+                self._start_reasons))
+        return result
+
+    def _search(self, goal, start_stance: Stance, start_q: np.ndarray) -> ClimbResult:
+        """Weighted A* with lazy edges from one start."""
         began = time.perf_counter()
-        start_stance, start_q = self.start(start)
         self.progress("start", start_stance)
         options = self.options
         counter = itertools.count()
@@ -363,7 +399,10 @@ class ClimbPlanner:
                 f = g + 1 + options.weight * h(child)
                 heapq.heappush(open_list, (f, -(g + 1), next(counter), g + 1, child, stance,
                                            (limb, hold)))
-        failure = best_failure or last_failure or "no move of the gait leads on from here"
+        failure = best_failure or last_failure or (
+            f"no move of the gait leads on from {best[2]} (hands "
+            f"{options.reach_min:g}-{options.reach_max:g} m above the feet, feet and hands "
+            "at most a rung apart)")
         return ClimbResult(False, start_stance, start_q, best[4], failure, evaluations,
                            time.perf_counter() - began)
 

@@ -36,7 +36,7 @@ class StubMoves:
 def _planner(scene, blocked=(), **options):
     planner = ClimbPlanner(scene, ClimbOptions(**options))
     planner.moves = StubMoves(blocked)
-    planner.start = lambda stance=None: (START, np.zeros(scene.model.nq))
+    planner._default_starts = lambda: iter([(START, np.zeros(scene.model.nq))])
     return planner
 
 
@@ -101,7 +101,7 @@ def test_down_climb(caged_scene):
     high = Stance(left_hand=OnRung(8), right_hand=OnRung(8), left_foot=OnRung(4),
                   right_foot=OnRung(4))
     planner = _planner(caged_scene)
-    planner.start = lambda stance=None: (high, np.zeros(caged_scene.model.nq))
+    planner._default_starts = lambda: iter([(high, np.zeros(caged_scene.model.nq))])
     climb = planner.plan(1)
     assert climb.success
     final = climb.stances[-1]
