@@ -123,7 +123,6 @@ def validate_plan(
         support: Stance = stances[(s_index, "support")]
         whitelist: Stance = stances[(s_index, "whitelist")]
         allowed = scene.allowed_pairs(support) | scene.allowed_pairs(whitelist)
-        limits = scene.effector_limits(support)
         for w_index, waypoint in enumerate(segment.waypoints):
             done += 1
             if progress is not None:
@@ -166,7 +165,7 @@ def validate_plan(
                 contacts = None
             if contacts is not None:
                 verdict = evaluate(contacts, scene.center_of_mass(q), robot.mass, "lp",
-                                   effector_limits=limits)
+                                   effector_limits=scene.contact_limits(contacts))
                 worst_ratio = max(worst_ratio, verdict.strength_ratio)
                 if not verdict.stable:
                     violation("stability", f"lp strength ratio {verdict.strength_ratio:.3f} "

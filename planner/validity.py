@@ -253,7 +253,7 @@ class ValidityChecker:
                               placement.rotation.copy()))
         # stability: the support's contacts are fixed with the holds
         self.contacts = tuple(scene.contacts(self.reference, stance))
-        self.effector_limits = scene.effector_limits(stance)
+        self.effector_limits = scene.contact_limits(self.contacts)
         self.contact_set = ContactSet.build(self.contacts, self.effector_limits,
                                             allow_unused_limits=True)
         self.problem = ForceLimitedProblem(self.contact_set)
