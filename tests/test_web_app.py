@@ -376,3 +376,34 @@ def test_rung_view_finds_the_replay_beside_the_plan(tmp_path):
     from rung.cli.view import replay_file_of
 
     assert replay_file_of(str(tmp_path / "climb.json")) == tmp_path / "climb.replay.json"
+
+
+@pytest.mark.slow
+def test_app_plays_a_plan_from_the_planner(caged_scene, solver, server, tmp_path):
+    """A real plan (``rung plan --to-rung 1``: both feet from the ground onto rung 1): at
+    every tenth waypoint the viewer's lp, recomputed from the plan's contacts, is the ratio
+    the planner stored, and the robot is drawn at the waypoint's q."""
+    from web.server import ViewerApp
+
+    path = tmp_path / "climb.json"
+    result = subprocess.run([sys.executable, "-m", "rung", "plan", "--to-rung", "1", "--out",
+                             str(path)], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    timeline = Timeline(load_plan(path))
+    assert [move.limb for move in timeline.moves] == ["left_foot", "right_foot"]
+    app = ViewerApp(server, caged_scene, timeline=timeline, solver=solver)
+    try:
+        for index in range(0, len(timeline), 10):
+            app.select_waypoint(index)
+            state = app.state()
+            waypoint = timeline.waypoint(index)
+            assert state.lp_ratio == pytest.approx(waypoint.strength_ratio, rel=1e-4,
+                                                   abs=1e-6), index
+            np.testing.assert_allclose(state.q, waypoint.q, atol=1e-12)
+            link = "left_foot" if "left_foot" in app.scene_view.drawn.links else next(
+                iter(app.scene_view.drawn.links))
+            drawn = app.scene_view.drawn.links[link].position
+            np.testing.assert_allclose(drawn, caged_scene.link_poses(waypoint.q)[link][:3, 3],
+                                       atol=1e-6)
+    finally:
+        app.close()
