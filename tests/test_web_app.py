@@ -324,30 +324,22 @@ def test_view_defaults_to_loopback():
     assert args.host == "127.0.0.1" and args.port == 8080 and args.plan is None
 
 
-def _replay_result(plan, tmp_path: Path) -> Path:
-    """A replay result of the fixture plan in the layout ``rung replay --json`` prints (the
-    dataclasses of sim.replay with made-up measurements: no physics runs here)."""
-    from sim.replay import ReplayFailure, SegmentVerdict
-
-    failure = ReplayFailure(kind="lost_hold", time=1.9, plan_time=1.4, segment=1, move=0,
-                            phase="track", limb="right_foot",
-                            reason="right_foot lost rung_2 for 0.1 s", value=0.1, limit=0.1)
+def _replay_result(tmp_path: Path) -> Path:
+    """A replay result of the fixture plan with made-up measurements (no physics runs here),
+    with the keys ``rung replay --json`` prints that the viewer reads."""
+    reason = "right_foot lost rung_2 for 0.1 s"
     segments = [
-        SegmentVerdict(index=0, kind="shift", moving_limb=None, move=0, status="completed",
-                       failure=None, start=0.0, end=0.5, predicted_ratio=0.206,
-                       predicted_ratio_at_torque=0.206, measured_ratio=0.31,
-                       measured_ratio_median=0.25, max_joint_error=0.01, worst_joint="waist_yaw",
-                       max_base_error=0.002),
-        SegmentVerdict(index=1, kind="swing", moving_limb="left_foot", move=0, status="failed",
-                       failure=failure, start=0.5, end=1.9, predicted_ratio=0.344,
-                       predicted_ratio_at_torque=0.35, measured_ratio=float("inf"),
-                       measured_ratio_median=0.9, max_joint_error=0.05, worst_joint="left_knee",
-                       max_base_error=0.03),
+        {"index": 0, "kind": "shift", "moving_limb": None, "status": "completed",
+         "failure": None, "predicted_ratio": 0.206, "predicted_ratio_at_torque": 0.206,
+         "measured_ratio": 0.31, "measured_ratio_median": 0.25},
+        {"index": 1, "kind": "swing", "moving_limb": "left_foot", "status": "failed",
+         "failure": {"kind": "lost_hold", "limb": "right_foot", "reason": reason},
+         "predicted_ratio": 0.344, "predicted_ratio_at_torque": 0.35,
+         "measured_ratio": "inf", "measured_ratio_median": 0.9},
     ]
     path = tmp_path / "fixture_plan.replay.json"
-    path.write_text(json.dumps({"completed": False, "reason": failure.reason,
-                                "failure": failure.to_dict(), "finger_torque": 1.5,
-                                "segments": [s.to_dict() for s in segments], "samples": []}))
+    path.write_text(json.dumps({"completed": False, "reason": reason, "finger_torque": 1.5,
+                                "segments": segments, "samples": []}))
     return path
 
 
@@ -356,7 +348,7 @@ def test_replay_ratios_are_listed_next_to_the_plan(caged_scene, solver, server, 
     from web.server import ViewerApp
 
     timeline = Timeline(load_plan(plan_file))
-    replay = load_replay(_replay_result(timeline.plan, tmp_path), len(timeline.plan.segments))
+    replay = load_replay(_replay_result(tmp_path), len(timeline.plan.segments))
     assert not replay.completed and replay.finger_torque == 1.5
     assert replay.segments[1].measured == float("inf")
     assert replay.segments[1].reason == "right_foot lost rung_2 for 0.1 s"
