@@ -372,9 +372,10 @@ def test_rung_view_finds_the_replay_beside_the_plan(tmp_path):
 
 @pytest.mark.slow
 def test_app_plays_a_plan_from_the_planner(caged_scene, solver, server, tmp_path):
-    """A real plan (``rung plan --to-rung 1``: both feet from the ground onto rung 1): at
-    every tenth waypoint the viewer's lp, recomputed from the plan's contacts, is the ratio
-    the planner stored, and the robot is drawn at the waypoint's q."""
+    """A real plan (``rung plan --to-rung 1``: both feet from the ground onto rung 1) and its
+    replay (``rung replay --json``): at every tenth waypoint the viewer's lp, recomputed from
+    the plan's contacts, is the ratio the planner stored, and the robot is drawn at the
+    waypoint's q; the replay's table lists every segment."""
     from web.server import ViewerApp
 
     path = tmp_path / "climb.json"
@@ -383,7 +384,18 @@ def test_app_plays_a_plan_from_the_planner(caged_scene, solver, server, tmp_path
     assert result.returncode == 0, result.stderr
     timeline = Timeline(load_plan(path))
     assert [move.limb for move in timeline.moves] == ["left_foot", "right_foot"]
-    app = ViewerApp(server, caged_scene, timeline=timeline, solver=solver)
+    # its replay in physics, where rung view looks for it: beside the plan
+    from rung.cli.view import replay_file_of
+
+    replayed = subprocess.run([sys.executable, "-m", "rung", "replay", str(path), "--json"],
+                              capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert replayed.returncode in (0, 1), replayed.stderr  # completed or not: both are results
+    replay_file_of(str(path)).write_text(replayed.stdout)
+    replay = load_replay(replay_file_of(str(path)), len(timeline.plan.segments))
+    for item in replay.segments:  # the replay's prediction is the plan's worst waypoint
+        worst = max(w.strength_ratio for w in timeline.plan.segments[item.segment].waypoints)
+        assert item.predicted == pytest.approx(worst, rel=1e-9)
+    app = ViewerApp(server, caged_scene, timeline=timeline, solver=solver, replay=replay)
     try:
         for index in range(0, len(timeline), 10):
             app.select_waypoint(index)
@@ -397,5 +409,7 @@ def test_app_plays_a_plan_from_the_planner(caged_scene, solver, server, tmp_path
             drawn = app.scene_view.drawn.links[link].position
             np.testing.assert_allclose(drawn, caged_scene.link_poses(waypoint.q)[link][:3, 3],
                                        atol=1e-6)
+        table = app.plan_panel.replay_table.content
+        assert table.count("\n| ") == len(replay.segments) + 1  # header and one row each
     finally:
         app.close()
