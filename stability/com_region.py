@@ -63,7 +63,8 @@ class CoMRegion:
         """Whether each CoM, shape (n, 3) or (3,) [m], is in the region; bool array (n,)."""
         points = np.atleast_2d(np.asarray(com, dtype=float))
         if points.shape[1] != 3:
-            raise StabilityInputError(f"com must have shape (n, 3), got {points.shape}")
+            raise StabilityInputError.for_field("com", points.tolist(),
+                                                "an array of shape (3,) or (n, 3)")
         if self.polygon is None:
             return np.zeros(len(points), dtype=bool)
         return self.polygon.contains(self.frame.project(points))
@@ -150,7 +151,9 @@ def com_region(
     mass = robot_mass("mass", mass)
     gravity = vector("gravity", gravity)
     if np.linalg.norm(gravity) == 0.0:
-        raise StabilityInputError("gravity must be non-zero to define a CoM region, got 0")
+        raise StabilityInputError.for_field(
+            "gravity", gravity.tolist(), "a non-zero vector (it defines the CoM region's plane)"
+        )
     tolerance = positive("tolerance", tolerance)
     max_lps = whole("max_lps", max_lps, minimum=3)
     down = gravity / np.linalg.norm(gravity)

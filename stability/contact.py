@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stability.errors import StabilityInputError
-from stability.validation import friction_coefficient, point, positive, vector
+from stability.validation import friction_coefficient, point, positive, require, vector
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,15 +36,12 @@ class Contact:
         normal = vector("Contact.normal", self.normal)
         length = float(np.linalg.norm(normal))
         if length < 1e-9:
-            raise StabilityInputError(
-                f"Contact.normal must be a non-zero vector, got {normal.tolist()}"
-            )
+            raise StabilityInputError.for_field("Contact.normal", normal.tolist(),
+                                                "a non-zero vector")
         normal = normal / length
         normal.setflags(write=False)
-        if not isinstance(self.effector, str) or not self.effector:
-            raise StabilityInputError(
-                f"Contact.effector must be a non-empty string, got {self.effector!r}"
-            )
+        require(isinstance(self.effector, str) and bool(self.effector), "Contact.effector",
+                self.effector, "a non-empty string")
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "normal", normal)
         object.__setattr__(self, "mu", friction_coefficient("Contact.mu", self.mu))

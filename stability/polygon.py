@@ -28,7 +28,8 @@ class ConvexPolygon:
     def __post_init__(self) -> None:
         vertices = np.array(self.vertices, dtype=float).reshape(-1, 2)
         if len(vertices) == 0:
-            raise StabilityInputError("ConvexPolygon.vertices must hold at least one vertex")
+            raise StabilityInputError.for_field("ConvexPolygon.vertices", [],
+                                                "at least one vertex")
         vertices.setflags(write=False)
         object.__setattr__(self, "vertices", vertices)
         if len(vertices) >= 3:

@@ -37,10 +37,10 @@ import numpy as np
 
 from stability.contact import Contact
 from stability.contact_set import ContactSet, unknown_effector
-from stability.errors import StabilityInputError
+from stability.errors import InputError, StabilityInputError, UnknownEffectorError
 from stability.evaluate import evaluate
 from stability.json_file import read_json
-from stability.validation import point, robot_mass, vector
+from stability.validation import point, relocated, robot_mass, vector
 from stability.verdict import Verdict
 from stability.wrench import DEFAULT_GRAVITY
 
@@ -118,7 +118,7 @@ def load_stance_file(path: str | Path) -> StanceFile:
 def parse_stance(data, source: str = "<stance>") -> StanceFile:
     """Validate already-decoded JSON data as a stance (see the module docstring)."""
     if not isinstance(data, dict):
-        raise StanceFileError(f"{source}: the top level must be an object, got {_kind(data)}")
+        raise StanceFileError.for_field("top level", data, "a JSON object", source=source)
     known = REQUIRED + OPTIONAL
     for key in data:
         if key in known:
@@ -140,9 +140,8 @@ def parse_stance(data, source: str = "<stance>") -> StanceFile:
             fields[key] = data[key]
     limits = data.get("effector_limits")
     if limits is not None and not isinstance(limits, dict):
-        raise StanceFileError(
-            f"{source}: effector_limits must be an object of effector name -> cap [N], "
-            f"got {_kind(limits)}"
+        raise StanceFileError.for_field(
+            "effector_limits", limits, "an object of effector name -> cap [N]", source=source
         )
     if limits:
         effectors = tuple(dict.fromkeys(contact.effector for contact in contacts))
@@ -151,24 +150,27 @@ def parse_stance(data, source: str = "<stance>") -> StanceFile:
                 error = unknown_effector(
                     name, effectors, "remove the limit if that limb is not in contact"
                 )
-                raise StanceFileError(f"{source}: {error}") from error
+                raise _located(error, source) from error
     try:
         stance = StanceFile(path=source, contacts=contacts, effector_limits=limits, **fields)
     except StabilityInputError as error:
-        raise StanceFileError(f"{source}: {error}") from error
+        raise _located(error, source) from error
     return stance
 
 
 def _contacts(entries, source: str) -> tuple[Contact, ...]:
     if not isinstance(entries, list) or not entries:
-        raise StanceFileError(
-            f"{source}: contacts must be a non-empty list of objects, got {_kind(entries)}"
+        raise StanceFileError.for_field(
+            "contacts", entries, "a non-empty list of contact objects", source=source
         )
     contacts = []
     for index, entry in enumerate(entries):
         where = f"{source}: contacts[{index}]"
         if not isinstance(entry, dict):
-            raise StanceFileError(f"{where} must be an object, got {_kind(entry)}")
+            raise StanceFileError.for_field(
+                f"contacts[{index}]", entry, f"an object with {', '.join(CONTACT_FIELDS)}",
+                source=source,
+            )
         missing = [name for name in CONTACT_FIELDS if name not in entry]
         if missing:
             raise StanceFileError(f"{where} is missing {', '.join(missing)}")
@@ -181,11 +183,20 @@ def _contacts(entries, source: str) -> tuple[Contact, ...]:
         try:
             contacts.append(Contact(**entry))
         except StabilityInputError as error:
-            raise StanceFileError(f"{where}: {error}") from error
+            if error.field is None:
+                raise relocated(error, StanceFileError, where) from error
+            # Contact.mu -> contacts[1].mu: the field's path in the file
+            field = f"contacts[{index}].{error.field.removeprefix('Contact.')}"
+            raise _located(error, source, field) from error
     return tuple(contacts)
 
 
-def _kind(value) -> str:
-    return {dict: "an object", list: "a list", str: "a string"}.get(
-        type(value), repr(value)
-    )
+def _located(error: InputError, source: str, field: str | None = None) -> StanceFileError:
+    """``error`` as a :class:`StanceFileError` naming ``source`` (and ``field`` as the field's
+    path in the file when given), keeping its field, value and expectation."""
+    if isinstance(error, UnknownEffectorError):  # keep its did-you-mean wording
+        return StanceFileError(f"{source}: {error}", field=error.field, value=error.value,
+                               expected=error.expected, source=source)
+    if field is not None:
+        return StanceFileError.for_field(field, error.value, error.expected, source=source)
+    return relocated(error, StanceFileError, source)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stability.errors import StabilityInputError
+from stability.validation import real, require
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,20 +44,18 @@ class Verdict:
     solve_time: float = 0.0
 
     def __post_init__(self) -> None:
-        if math.isnan(self.strength_ratio) or self.strength_ratio < 0.0:
-            raise StabilityInputError(
-                f"Verdict.strength_ratio must be >= 0 or inf, got {self.strength_ratio!r}"
-            )
-        if self.stable != (self.strength_ratio <= 1.0):
-            raise StabilityInputError(
-                f"Verdict.stable={self.stable} contradicts strength_ratio={self.strength_ratio}"
+        ratio = real("Verdict.strength_ratio", self.strength_ratio, allow_inf=True)
+        require(ratio >= 0.0, "Verdict.strength_ratio", ratio, "a number >= 0 or inf")
+        supported = ratio <= 1.0
+        if self.stable != supported:
+            raise StabilityInputError.for_field(
+                "Verdict.stable", self.stable, f"{supported} for strength_ratio = {ratio!r}"
             )
         if self.forces is not None:
             forces = np.array(self.forces, dtype=float)
             if forces.ndim != 2 or forces.shape[1] != 3:
-                raise StabilityInputError(
-                    f"Verdict.forces must have shape (n, 3), got {forces.shape}"
-                )
+                raise StabilityInputError.for_field("Verdict.forces", forces.tolist(),
+                                                    "an array of shape (n, 3)")
             forces.setflags(write=False)
             object.__setattr__(self, "forces", forces)
 

@@ -68,12 +68,14 @@ def test_unsupportable_stance_gives_an_empty_region():
 
 def test_bad_region_inputs():
     contacts = ladder_stance(1)
-    with pytest.raises(StabilityInputError, match="gravity must be non-zero"):
+    zero = r"gravity = \[0\.0, 0\.0, 0\.0\]: expected a non-zero vector"
+    with pytest.raises(StabilityInputError, match=zero):
         com_region(contacts, MASS, gravity=[0, 0, 0])
     with pytest.raises(StabilityInputError, match=r"tolerance = 0\.0: expected a number > 0"):
         com_region(contacts, MASS, tolerance=0.0)
     region = com_region(contacts, MASS)
-    with pytest.raises(StabilityInputError, match=r"com must have shape \(n, 3\)"):
+    flat = r"com = \[\[0\.0, 0\.0\], .*: expected an array of shape \(3,\) or \(n, 3\)"
+    with pytest.raises(StabilityInputError, match=flat):
         region.contains(np.zeros((4, 2)))
 
 

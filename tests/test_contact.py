@@ -18,7 +18,7 @@ def test_normal_is_normalised_and_arrays_are_read_only():
         ("position", [0, float("nan"), 0],
          r"Contact.position = \[0.0, nan, 0.0\]: expected finite numbers"),
         ("position", "here", r"Contact.position = 'here': expected an array of shape \(3,\)"),
-        ("normal", [0, 0, 0], "Contact.normal must be a non-zero vector"),
+        ("normal", [0, 0, 0], r"Contact.normal = \[0.0, 0.0, 0.0\]: expected a non-zero vector"),
         ("normal", [[0, 0, 1]],
          r"Contact.normal = \[\[0, 0, 1\]\]: expected an array of shape \(3,\)"),
         ("mu", -0.1, "Contact.mu = -0.1: expected a number >= 0"),
@@ -27,8 +27,8 @@ def test_normal_is_normalised_and_arrays_are_read_only():
         ("max_force", 0.0, "Contact.max_force = 0.0: expected a number > 0"),
         ("max_force", -5, "Contact.max_force = -5.0: expected a number > 0"),
         ("max_force", float("inf"), "Contact.max_force = inf: expected a finite number"),
-        ("effector", "", "Contact.effector must be a non-empty string"),
-        ("effector", 3, "Contact.effector must be a non-empty string"),
+        ("effector", "", "Contact.effector = '': expected a non-empty string"),
+        ("effector", 3, "Contact.effector = 3: expected a non-empty string"),
     ],
 )
 def test_invalid_fields_are_named(field, value, message):

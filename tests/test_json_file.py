@@ -78,6 +78,6 @@ def test_stance_file_with_huge_values_is_refused(tmp_path):
     with pytest.raises(StanceFileError) as info:
         load_stance_file(path)
     assert str(info.value) == (
-        f"{path}: contacts[0]: Contact.mu = 1e+308: expected a coefficient of at most 10 (dry "
+        f"{path}: contacts[0].mu = 1e+308: expected a coefficient of at most 10 (dry "
         "friction stays below about 2)"
     )

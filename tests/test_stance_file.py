@@ -50,15 +50,15 @@ def mutate(change):
         (lambda d: d.pop("mass"), "missing required field 'mass'"),
         (lambda d: d.update(mass="heavy"), "mass = 'heavy': expected a number"),
         (lambda d: d.update(com=[0, 0]), r"com = \[0, 0\]: expected an array of shape \(3,\)"),
-        (lambda d: d.update(contacts=[]), "contacts must be a non-empty list"),
+        (lambda d: d.update(contacts=[]), r"contacts = \[\]: expected a non-empty list"),
         (
             lambda d: d["contacts"][2].update(normal=[0, 0, 0]),
-            r"contacts\[2\]: Contact.normal must be a non-zero vector",
+            r"stance.json: contacts\[2\].normal = \[0.0, 0.0, 0.0\]: expected a non-zero vector",
         ),
         (lambda d: d["contacts"][1].pop("mu"), r"contacts\[1\] is missing mu"),
         (lambda d: d["contacts"][0].update(force=3), r"contacts\[0\] has unknown field"),
         (lambda d: d.update(efector_limits={}), "did you mean 'effector_limits'"),
-        (lambda d: d.update(effector_limits=[1]), "effector_limits must be an object"),
+        (lambda d: d.update(effector_limits=[1]), r"effector_limits = \[1\]: expected an object"),
         (
             lambda d: d.update(effector_limits={"left_hand": 0}),
             r"effector_limits\['left_hand'\] = 0.0: expected a number > 0",
@@ -85,5 +85,38 @@ def test_unreadable_files(tmp_path):
         load_stance_file(broken)
     listed = tmp_path / "list.json"
     listed.write_text("[1, 2]")
-    with pytest.raises(StanceFileError, match="top level must be an object, got a list"):
+    top = r"list.json: top level = \[1, 2\]: expected a JSON object"
+    with pytest.raises(StanceFileError, match=top):
         load_stance_file(listed)
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "value", "expected"),
+    [
+        (lambda d: d.update(mass=-1), "mass", -1.0, "a number > 0"),
+        (lambda d: d["contacts"][1].update(mu=-0.2), "contacts[1].mu", -0.2, "a number >= 0"),
+        (lambda d: d["contacts"][0].update(effector=""), "contacts[0].effector", "",
+         "a non-empty string"),
+        (lambda d: d.update(effector_limits={"left_hand": 0}), "effector_limits['left_hand']",
+         0.0, "a number > 0"),
+        (lambda d: d.update(contacts={}), "contacts", {}, "a non-empty list of contact objects"),
+    ],
+)
+def test_wrapped_errors_keep_their_field(change, field, value, expected):
+    """A field error from inside the stance keeps its field (as its path in the file), value
+    and expectation when the reader names the file."""
+    with pytest.raises(StanceFileError) as info:
+        parse_stance(mutate(change), source="stance.json")
+    error = info.value
+    assert (error.field, error.value, error.expected, error.source) == (
+        field, value, expected, "stance.json")
+    assert str(error) == f"stance.json: {field} = {value!r}: expected {expected}"
+
+
+def test_a_misspelt_limit_keeps_its_field_and_suggestion():
+    data = mutate(lambda d: d.update(effector_limits={"left_hnd": 117.72}))
+    with pytest.raises(StanceFileError, match="did you mean 'left_hand'") as info:
+        parse_stance(data, source="stance.json")
+    assert info.value.field == "effector_limits['left_hnd']"
+    assert info.value.value == "left_hnd"
+    assert "left_hand" in info.value.expected
