@@ -26,6 +26,7 @@ import pinocchio as pin
 
 from scenes.errors import ScenesError, UnknownFrameError
 from scenes.robot import Robot
+from scenes.validation import FieldError
 from scenes.world import World
 
 logger = logging.getLogger(__name__)
@@ -243,7 +244,7 @@ class CollisionChecker:
         if margin == self._margin:
             return
         if not (np.isfinite(margin) and margin >= 0.0):
-            raise ValueError(f"collision margin must be >= 0 [m], got {margin}")
+            raise FieldError("collision margin", margin, "a finite number >= 0 [m]")
         matrix = self._margin_matrices.get(margin)
         if matrix is None:
             n = self.geometry_model.ngeoms

@@ -204,7 +204,7 @@ def finger_effector(hand: str) -> str:
 
 def _positive(name: str, value: float, unit: str) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise SceneConfigError(f"{name} = {value!r}: expected a number > 0 [{unit}]")
+        raise SceneConfigError.for_field(name, value, f"a number > 0 [{unit}]")
     return float(value)
 
 
@@ -235,9 +235,8 @@ class GripLimits:
         for name in ("finger_torque", "effective_length", "phalanx"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0 and (value > 0) == (self.fingers > 0)):
-                raise SceneConfigError(
-                    f"{name} = {value!r}: expected a number > 0 with fingers, 0 without "
-                    f"({self.fingers} fingers)"
+                raise SceneConfigError.for_field(
+                    name, value, f"a number > 0 with fingers, 0 without ({self.fingers} fingers)"
                 )
 
     def scaled(self, factor: float) -> GripLimits:
@@ -279,17 +278,17 @@ class ForceLimits:
         for name in ("weight", "foot", "palm", "body_point"):
             _positive(name, getattr(self, name), "N")
         if set(self.hands) != set(HANDS):
-            raise SceneConfigError(
-                f"hands = {sorted(self.hands)}: expected grip limits for {', '.join(HANDS)}"
+            raise SceneConfigError.for_field(
+                "hands", sorted(self.hands), f"grip limits for {', '.join(HANDS)}"
             )
         for hand, grip in self.hands.items():
             if not isinstance(grip, GripLimits):
-                raise SceneConfigError(
-                    f"hands[{hand!r}] = {grip!r}: expected a scenes.GripLimits")
+                raise SceneConfigError.for_field(f"hands[{hand!r}]", grip, "a scenes.GripLimits")
         for link, effector in self.owners.items():
             if not isinstance(effector, Effector) or effector.part is Part.BODY:
-                raise SceneConfigError(
-                    f"owners[{link!r}] = {effector!r}: expected a limb's scenes.Effector")
+                raise SceneConfigError.for_field(
+                    f"owners[{link!r}]", effector, "a limb's scenes.Effector"
+                )
         # copies, so the caller's dicts cannot change them (plain dicts: ForceLimits pickles)
         object.__setattr__(self, "hands", dict(self.hands))
         object.__setattr__(self, "owners", dict(self.owners))
@@ -328,9 +327,9 @@ class ForceLimits:
             if grip is None:
                 grip = limb.pull_capacity
             if not grip > 0:
-                raise SceneConfigError(
-                    f"limits.hand_max_force is unset and {name} has no fingers: "
-                    "expected a hand force cap [N]"
+                raise SceneConfigError.for_field(
+                    "limits.hand_max_force", None,
+                    f"a hand force cap [N] ({name} has no fingers to derive one from)",
                 )
             hands[name] = GripLimits(
                 fingers=len(limb.fingers),
@@ -361,7 +360,7 @@ class ForceLimits:
         """
         for name, value in (("finger", finger), ("foot", foot)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise SceneConfigError(f"{name} scale = {value!r}: expected a number > 0 [-]")
+                raise SceneConfigError.for_field(f"{name} scale", value, "a number > 0 [-]")
         return replace(
             self,
             foot=self.foot * foot,
@@ -390,8 +389,8 @@ class ForceLimits:
         torques = {grip.finger_torque for grip in self.hands.values() if grip.fingers}
         if len(torques) != 1:
             found = {hand: grip.finger_torque for hand, grip in self.hands.items()}
-            raise SceneConfigError(
-                f"finger torques {found}: expected one torque [N m] for both hands' fingers"
+            raise SceneConfigError.for_field(
+                "finger torques", found, "one torque [N m] for both hands' fingers"
             )
         return torques.pop()
 

@@ -7,12 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenes.errors import ScenesError, StanceError
+from scenes.validation import FieldError, require
 
 
-def _read_only(value, shape=(3,)) -> np.ndarray:
+def _read_only(name: str, value, shape=(3,)) -> np.ndarray:
     array = np.array(value, dtype=float)
     if array.shape != shape or not np.all(np.isfinite(array)):
-        raise ScenesError(f"expected a finite array of shape {shape}, got {value!r}")
+        raise FieldError(name, value, f"a finite array of shape {shape}")
     array.setflags(write=False)
     return array
 
@@ -40,15 +41,15 @@ class Rung:
     mu: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "centre", _read_only(self.centre))
-        axis = np.array(self.axis, dtype=float)
-        axis = axis / np.linalg.norm(axis)
-        object.__setattr__(self, "axis", _read_only(axis))
-        if not (self.radius > 0 and self.half_length > 0 and self.mu >= 0):
-            raise ScenesError(
-                f"rung {self.index}: radius, half_length must be > 0 and mu >= 0, got "
-                f"{self.radius}, {self.half_length}, {self.mu}"
-            )
+        object.__setattr__(self, "centre", _read_only(f"{self.name}.centre", self.centre))
+        axis = _read_only(f"{self.name}.axis", self.axis)
+        length = float(np.linalg.norm(axis))
+        require(length > 0.0, f"{self.name}.axis", axis.tolist(), "a non-zero direction")
+        object.__setattr__(self, "axis", _read_only(f"{self.name}.axis", axis / length))
+        require(self.radius > 0, f"{self.name}.radius", self.radius, "a number > 0 [m]")
+        require(self.half_length > 0, f"{self.name}.half_length", self.half_length,
+                "a number > 0 [m]")
+        require(self.mu >= 0, f"{self.name}.mu", self.mu, "a number >= 0")
 
     def point(self, along: float = 0.0) -> np.ndarray:
         """Point on the axis ``along`` [m] from the centre (positive along ``axis``), shape (3,).
@@ -57,9 +58,8 @@ class Rung:
             StanceError: if ``|along|`` exceeds the clear half length.
         """
         if abs(along) > self.half_length:
-            raise StanceError(
-                f"position {along} m along rung {self.index} is outside the rails: expected "
-                f"|along| <= {self.half_length} m"
+            raise StanceError.for_field(
+                "along", along, f"|along| <= {self.half_length} m on {self.name} (within its rails)"
             )
         return self.centre + along * self.axis
 

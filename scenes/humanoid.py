@@ -78,17 +78,19 @@ class HumanoidParameters:
             values = value if isinstance(value, tuple) else (value,)
             for number in values:
                 if not (isinstance(number, (int, float)) and math.isfinite(number) and number > 0):
-                    raise RobotFileError(
-                        f"HumanoidParameters.{item.name} must be > 0, got {value!r}"
+                    raise RobotFileError.for_field(
+                        f"HumanoidParameters.{item.name}", value,
+                        "finite numbers > 0" if isinstance(value, tuple) else "a number > 0",
                     )
         if not isinstance(self.finger_count, int):
-            raise RobotFileError(
-                f"HumanoidParameters.finger_count must be an int, got {self.finger_count!r}"
+            raise RobotFileError.for_field(
+                "HumanoidParameters.finger_count", self.finger_count, "an integer"
             )
-        if self.pad_mass >= min(self.foot_mass, self.hand_mass):
-            raise RobotFileError(
-                f"HumanoidParameters.pad_mass must be below foot_mass and hand_mass, got "
-                f"{self.pad_mass}"
+        lightest = min(self.foot_mass, self.hand_mass)
+        if self.pad_mass >= lightest:
+            raise RobotFileError.for_field(
+                "HumanoidParameters.pad_mass", self.pad_mass,
+                f"a mass below foot_mass and hand_mass ({lightest:g} kg) [kg]",
             )
 
     def total_mass(self) -> float:

@@ -277,11 +277,12 @@ class Robot:
         q = self.neutral()
         position = np.asarray(base_position, dtype=float)
         quaternion = np.asarray(base_quaternion_xyzw, dtype=float)
-        if position.shape != (3,) or quaternion.shape != (4,) or np.linalg.norm(quaternion) == 0:
-            raise ConfigurationError(
-                f"base_position must have shape (3,) and base_quaternion_xyzw shape (4,) and be "
-                f"non-zero, got {position.shape} and {quaternion.tolist()}"
-            )
+        if position.shape != (3,):
+            raise ConfigurationError.for_field("base_position", position.tolist(),
+                                               "an array of shape (3,) [m]")
+        if quaternion.shape != (4,) or np.linalg.norm(quaternion) == 0:
+            raise ConfigurationError.for_field("base_quaternion_xyzw", quaternion.tolist(),
+                                               "a non-zero array of shape (4,)")
         q[:3] = position
         q[3:7] = quaternion / np.linalg.norm(quaternion)
         for name, value in (joint_values or {}).items():
@@ -297,12 +298,13 @@ class Robot:
         """``q`` as a float array of shape (nq,), or raise :class:`ConfigurationError`."""
         array = np.asarray(q, dtype=float)
         if array.shape != (self.model.nq,):
-            raise ConfigurationError(
-                f"configuration must have shape ({self.model.nq},) for robot "
-                f"{self.description.name!r}, got {array.shape}"
+            raise ConfigurationError.for_field(
+                "configuration", array.tolist(),
+                f"an array of shape ({self.model.nq},) for robot {self.description.name!r}, "
+                f"not of shape {array.shape}",
             )
         if not np.all(np.isfinite(array)):
-            raise ConfigurationError("configuration must be finite")
+            raise ConfigurationError.for_field("configuration", array.tolist(), "finite numbers")
         return array
 
     def random_configuration(self, rng: np.random.Generator, *, base_position=(0.0, 0.0, 1.0)):

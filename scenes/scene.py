@@ -26,10 +26,15 @@ from scenes.force_limits import (  # noqa: F401  (FINGERS_SUFFIX, finger_effecto
 )
 from scenes.holds import Ground, Rung
 from scenes.robot import Robot
-from scenes.robot_file import LIMBS, load_robot_description, resolve_robot_file
-from scenes.stance import Hold, OnGround, OnRung, Stance
+from scenes.robot_file import (
+    BUILTIN_ROBOTS,
+    load_robot_description,
+    resolve_robot_file,
+)
+from scenes.stance import Hold, OnRung, Stance
 from scenes.world import World, build_world
 from stability import STANDARD_GRAVITY, Contact
+from stability.validation import relocated
 
 #: Standard gravity [m/s^2]: stability's one constant (the same object).
 GRAVITY = STANDARD_GRAVITY
@@ -61,8 +66,10 @@ class Scene:
                 config.robot.file, relative_to=source.parent if source else None
             )
         except RobotFileError as error:
-            raise SceneConfigError(
-                f"{label}: robot.file = {config.robot.file!r}: {error}"
+            raise SceneConfigError.for_field(
+                "robot.file", config.robot.file,
+                f"a robot file or a built-in robot ({', '.join(BUILTIN_ROBOTS)}): {error}",
+                source=label,
             ) from error
         self.robot = Robot(load_robot_description(robot_path))
         self.world: World = build_world(config, source=label)
@@ -72,7 +79,7 @@ class Scene:
         try:
             self._force_limits = ForceLimits.build(config.limits, self.robot, gravity=GRAVITY)
         except SceneConfigError as error:
-            raise SceneConfigError(f"{label}: {error}") from error
+            raise relocated(error, SceneConfigError, label) from error
         self._contacts = ContactExtractor(
             self.robot, self._force_limits, tolerance=config.contacts.tolerance
         )
@@ -126,10 +133,10 @@ class Scene:
             # ``along`` shifts a limb from its slot, which may sit up to half the rung off its
             # centre; the IK, which knows the slots, checks the limb's point against the rails.
             if abs(hold.along) > 2.0 * rung.half_length:
-                raise StanceError(
-                    f"rung {hold.index}@{hold.along:g}: a shift along the rung must be within "
-                    f"+-{2.0 * rung.half_length:.3f} m (the rung is "
-                    f"{2.0 * rung.half_length:.3f} m long)"
+                raise StanceError.for_field(
+                    f"rung {hold.index} along", hold.along,
+                    f"a shift along the rung within +-{2.0 * rung.half_length:.3f} m (the rung "
+                    f"is {2.0 * rung.half_length:.3f} m long)",
                 )
             return rung
         if self.ground is None:
@@ -317,64 +324,3 @@ class Scene:
         q = self.robot.check_configuration(q)
         self.check_stance(stance)
         return self._contacts.contacts(q, stance, self.hold)
-
-    # -- summary -----------------------------------------------------------------------------
-
-    def summary(self) -> dict:
-        """Plain data for ``rung scene show``: robot, ladder, cage, holds, limits."""
-        from scenes.validation import to_table
-
-        robot = self.robot
-        model = robot.model
-        q = self.standing_configuration()
-        poses = self.link_poses(q)
-
-        def gap(a: str, b: str) -> float:
-            return float(np.linalg.norm(poses[a][:3, 3] - poses[b][:3, 3]))
-
-        lengths = {}
-        for side in ("left", "right"):
-            for label, (a, b) in {
-                "upper_leg": ("upper_leg", "lower_leg"),
-                "lower_leg": ("lower_leg", "foot"),
-                "upper_arm": ("upper_arm", "lower_arm"),
-                "lower_arm": ("lower_arm", "hand"),
-            }.items():
-                if f"{side}_{a}" in poses and f"{side}_{b}" in poses:
-                    lengths[f"{side}_{label}"] = gap(f"{side}_{a}", f"{side}_{b}")
-        world_kinds: dict[str, int] = {}
-        for item in self.world.objects:
-            world_kinds[item.kind] = world_kinds.get(item.kind, 0) + 1
-        stance_all = Stance(**{limb: OnGround() for limb in LIMBS}) if self.ground else None
-        limits = self.effector_limits(stance_all) if stance_all else {}
-        return {
-            "scene": self.name,
-            "source": str(self.source) if self.source else None,
-            "robot": {
-                "name": robot.description.name,
-                "file": str(robot.description.source),
-                "mass_kg": robot.mass,
-                "dof": len(robot.joint_names),
-                "nq": model.nq,
-                "links": len(robot.link_names),
-                "collision_geometries": robot.collision_model.ngeoms,
-                "standing_base_height_m": float(q[2]),
-                "link_lengths_m": lengths,
-                "limbs": {
-                    name: {
-                        "pad_frame": limb.pad_frame,
-                        "pad_size_m": limb.pad_size.tolist(),
-                        "fingers": len(limb.fingers),
-                        "finger_torque_Nm": limb.finger_torque,
-                        "pull_capacity_N": limb.pull_capacity,
-                    }
-                    for name, limb in robot.limbs.items()
-                },
-            },
-            "config": to_table(self.config),
-            "world_objects": world_kinds,
-            "self_collision_pairs": len(self.collision.self_pairs),
-            "world_collision_pairs": len(self.collision.world_pairs),
-            "effector_limits_N": limits,
-            "holds": [hold.to_dict() for hold in self.holds().values()],
-        }

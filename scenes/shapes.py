@@ -14,6 +14,7 @@ import coal
 import numpy as np
 
 from scenes.errors import ScenesError
+from scenes.validation import require
 
 KINDS = ("box", "cylinder", "capsule", "sphere")
 
@@ -35,20 +36,21 @@ class Shape:
     length: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ScenesError(f"Shape.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        require(self.kind in KINDS, "Shape.kind", self.kind, f"one of {', '.join(KINDS)}")
         if self.kind == "box":
             size = tuple(float(s) for s in self.size)
-            if len(size) != 3 or not all(s > 0 and math.isfinite(s) for s in size):
-                raise ScenesError(f"box size must be 3 positive lengths [m], got {self.size!r}")
+            require(len(size) == 3 and all(s > 0 and math.isfinite(s) for s in size),
+                    "Shape.size", self.size, "3 finite lengths > 0 [m] for a box")
             object.__setattr__(self, "size", size)
             return
-        if not (self.radius > 0 and math.isfinite(self.radius)):
-            raise ScenesError(f"{self.kind} radius must be > 0 [m], got {self.radius!r}")
-        if self.kind == "cylinder" and not self.length > 0:
-            raise ScenesError(f"cylinder length must be > 0 [m], got {self.length!r}")
-        if self.kind == "capsule" and not self.length >= 0:
-            raise ScenesError(f"capsule length must be >= 0 [m], got {self.length!r}")
+        require(self.radius > 0 and math.isfinite(self.radius), "Shape.radius", self.radius,
+                f"a finite number > 0 [m] for a {self.kind}")
+        if self.kind == "cylinder":
+            require(self.length > 0, "Shape.length", self.length,
+                    "a number > 0 [m] for a cylinder")
+        if self.kind == "capsule":
+            require(self.length >= 0, "Shape.length", self.length,
+                    "a number >= 0 [m] for a capsule")
 
     @staticmethod
     def box(size_x: float, size_y: float, size_z: float) -> Shape:

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 
 from scenes.errors import StanceError
 from scenes.robot_file import LIMBS
+from stability.validation import real, require
 
 GROUND_WORDS = ("ground", "floor")
 FREE_WORDS = ("none", "free", "-")
@@ -22,10 +22,10 @@ class OnRung:
     along: float = 0.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.index, bool) or not isinstance(self.index, int) or self.index < 1:
-            raise StanceError(f"rung index must be an integer >= 1, got {self.index!r}")
-        if not math.isfinite(self.along):
-            raise StanceError(f"position along rung {self.index} must be finite, got {self.along}")
+        require(not isinstance(self.index, bool) and isinstance(self.index, int)
+                and self.index >= 1, "OnRung.index", self.index, "an integer >= 1",
+                error=StanceError)
+        real("OnRung.along", self.along, error=StanceError)
 
     def __str__(self) -> str:
         return f"{self.index}" if self.along == 0.0 else f"{self.index}@{self.along:g}"
@@ -55,9 +55,8 @@ class Stance:
         for limb in LIMBS:
             value = getattr(self, limb)
             if value is not None and not isinstance(value, (OnRung, OnGround)):
-                raise StanceError(
-                    f"Stance.{limb} must be OnRung, OnGround or None, got {value!r}"
-                )
+                raise StanceError.for_field(f"Stance.{limb}", value,
+                                            "an OnRung, an OnGround or None")
 
     def items(self) -> list[tuple[str, Hold]]:
         """(limb, hold) for the limbs that rest on something, in LIMBS order."""

@@ -178,8 +178,8 @@ def _check_cage_clear_of_rungs(objects: list[WorldObject], config: SceneConfig, 
                                part.shape.to_coal(), coal_transform(part.T_world_object),
                                request, result)
             if hit:
-                raise SceneConfigError(
-                    f"{source}: cage = {{clearance = {config.cage.clearance}, width = "
-                    f"{config.cage.width}}}: expected a cage clear of the rungs, but "
-                    f"{part.name} intersects {rung.name}"
+                raise SceneConfigError.for_field(
+                    "cage", {"clearance": config.cage.clearance, "width": config.cage.width},
+                    f"a cage clear of the rungs, but {part.name} intersects {rung.name}",
+                    source=source,
                 )

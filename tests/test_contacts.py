@@ -244,7 +244,8 @@ def test_stance_parsing(caged_scene, flat_scene):
         ("left_hand", r"expected LIMB=HOLD"),
         ("left_hand=six", r"expected a rung number"),
         ("", r"is empty"),
-        ("left_hand=6@0.7", r"a shift along the rung must be within \+-0\.600 m"),
+        ("left_hand=6@0.7",
+         r"rung 6 along = 0\.7: expected a shift along the rung within \+-0\.600 m"),
     ],
 )
 def test_bad_stances(caged_scene, text, message):

@@ -228,8 +228,8 @@ def test_a_hand_without_fingers_needs_hand_max_force(caged_scene):
         finger_torque=0.0, finger_effective_length=0.0,
     )
     fingerless = SimpleNamespace(mass=robot.mass, limbs=limbs)
-    with pytest.raises(SceneConfigError, match=r"limits\.hand_max_force is unset and left_hand "
-                                                r"has no fingers: expected a hand force cap"):
+    with pytest.raises(SceneConfigError, match=r"limits\.hand_max_force = None: expected a hand "
+                                                r"force cap \[N\] \(left_hand has no fingers"):
         ForceLimits.build(LimitsConfig(), fingerless, gravity=G)
     limits = ForceLimits.build(LimitsConfig(hand_max_force=100.0), fingerless, gravity=G)
     assert limits.effector_cap("left_hand_fingers") == 100.0

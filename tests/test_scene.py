@@ -11,6 +11,7 @@ import pytest
 import scenes
 from scenes import CollisionChecker, OnGround, OnRung, PreparedChecker, Scene, Stance
 from scenes.collision import PREPARED_CACHE_SIZE
+from scenes.validation import FieldError
 from tests.test_contacts import _hook_grasp
 
 STANCES = [
@@ -106,9 +107,11 @@ def test_switching_prepared_checkers_gives_a_fresh_checkers_answers(caged_scene)
 def test_prepared_checkers_check_their_input(caged_scene):
     prepared = caged_scene.prepared_checker()
     nq = caged_scene.model.nq
-    with pytest.raises(scenes.ConfigurationError, match=rf"must have shape \({nq},\).*got \(3,\)"):
+    wrong = rf"configuration = \[0\.0, 0\.0, 0\.0\]: expected an array of shape \({nq},\) "
+    with pytest.raises(scenes.ConfigurationError, match=wrong):
         prepared.is_collision_free(np.zeros(3))
-    with pytest.raises(ValueError, match=r"collision margin must be >= 0 \[m\], got -0.1"):
+    with pytest.raises(FieldError,
+                       match=r"collision margin = -0\.1: expected a finite number >= 0 \[m\]"):
         prepared.is_collision_free(caged_scene.standing_configuration(), margin=-0.1)
 
 
