@@ -72,16 +72,15 @@ class ContactSet:
             ) from error
         if not contacts:
             raise StabilityInputError("contacts must hold at least one Contact, got none")
+        index_of: dict[str, int] = {}
         for index, contact in enumerate(contacts):
             if not isinstance(contact, Contact):
                 raise StabilityInputError(
                     f"contacts[{index}] must be a stability.Contact, "
                     f"got {type(contact).__name__}"
                 )
-        edges = check_edges(edges)
-        index_of: dict[str, int] = {}
-        for contact in contacts:
             index_of.setdefault(contact.effector, len(index_of))
+        edges = check_edges(edges)
         effectors = tuple(index_of)
         limits = _check_effector_limits(effector_limits, effectors, allow_unused_limits)
         # Contacts are validated on construction: stack them without copying per field.
@@ -92,7 +91,8 @@ class ContactSet:
             "mu": np.array([c.mu for c in contacts]),
             "max_force": np.array([c.max_force for c in contacts]),
             "effector_index": np.array([index_of[c.effector] for c in contacts]),
-            "reference": positions.mean(axis=0),
+            # positions.mean(axis=0), without its Python-level wrapper
+            "reference": np.add.reduce(positions, axis=0) / len(contacts),
         }
         for array in fields.values():
             array.setflags(write=False)

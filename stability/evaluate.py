@@ -13,8 +13,9 @@ from stability.contact_set import ContactSet
 from stability.lp import Support
 from stability.methods import get_method
 from stability.minkowski import DEFAULT_MAX_VERTICES
+from stability.validation import point, robot_mass
 from stability.verdict import Verdict
-from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench, edge_wrenches
+from stability.wrench import DEFAULT_GRAVITY, disturbance_values, edge_wrenches, gravity_values
 
 
 def evaluate(
@@ -66,20 +67,18 @@ def evaluate(
     contact_set = ContactSet.build(
         contacts, effector_limits, edges, allow_unused_limits=allow_unused_limits
     )
-    wrench = -disturbance_wrench(
-        com,
-        mass,
-        reference=contact_set.reference,
-        gravity=gravity,
-        com_acceleration=com_acceleration,
-        angular_momentum_rate=angular_momentum_rate,
-        external_wrench=external_wrench,
+    com = point("com", com)
+    mass = robot_mass("mass", mass)
+    g = gravity_values(gravity)
+    values = disturbance_values(
+        com, mass, contact_set.reference, g,
+        com_acceleration, angular_momentum_rate, external_wrench,
     )
-    # The load scale of the lp and cone rows: the weight, or the whole force when larger
-    # (inputs are validated by now).
-    force = wrench[:3]
-    weight = float(mass) * math.sqrt(sum(float(g) ** 2 for g in gravity))
-    load = max(math.sqrt(float(force @ force)), weight)
+    wrench = np.array([-value for value in values])  # what the contacts must apply
+    # The load scale of the lp and cone rows: the weight, or the whole force when larger.
+    fx, fy, fz = values[:3]
+    weight = mass * math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    load = max(math.sqrt(fx * fx + fy * fy + fz * fz), weight)
     options = {"max_vertices": max_vertices, "load": load if load > 0.0 else None}
     start = time.perf_counter()
     support = chosen.solve(contact_set, wrench, options)

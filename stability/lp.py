@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -50,6 +51,7 @@ import numpy as np
 from stability.backend import DAQP_SOLVED, FEASIBILITY_TOLERANCE, INF, LinearProgram, solve_highs
 from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
+from stability.pyramid import edge_circle, scaled_frames
 
 logger = logging.getLogger(__name__)
 
@@ -70,6 +72,9 @@ RATIO_GAP = 1e-5
 #: Largest relative excess of the lower bound over the upper one that rounding and the
 #: regularisation explain (measured: 3e-8); beyond it the fast answer is not trusted.
 BOUND_CONSISTENCY = 1e-7
+#: The lower bound is reduced by this share of itself, to cover the rounding of the float
+#: arithmetic that computes it (rows of a few dozen products: about 1e-15).
+BOUND_ROUNDING = 1e-12
 #: A lower bound above this certifies that the load cannot be supported at any practical
 #: scale: reported as ``inf`` without an exact solve.
 UNSUPPORTABLE_RATIO = 1e6
@@ -115,23 +120,102 @@ def consistent(reduction: np.ndarray, target: np.ndarray) -> bool:
     return float(np.linalg.norm(residual)) <= 1e-9 * max(1.0, float(np.linalg.norm(target)))
 
 
-@lru_cache(maxsize=16)
-def _circle(edges: int) -> tuple[np.ndarray, np.ndarray]:
-    angles = 2.0 * np.pi * np.arange(edges) / edges
-    cos, sin = np.cos(angles), np.sin(angles)
-    cos.setflags(write=False)
-    sin.setflags(write=False)
-    return cos, sin
+#: Moment template: for ``h = (1, l / L)`` (a contact's lever over the length scale), the
+#: (3, 6) matrix ``(h @ _LEVER).reshape(3, 6)`` maps a force row ``f`` to ``(f, l x f / L)``.
+_LEVER = np.zeros((4, 18))
+_LEVER[0, [0, 7, 14]] = 1.0  # the force itself
+_LEVER[3, 4], _LEVER[2, 5] = 1.0, -1.0  # x: (0, lz, -ly)
+_LEVER[3, 9], _LEVER[1, 11] = -1.0, 1.0  # y: (-lz, 0, lx)
+_LEVER[2, 15], _LEVER[1, 16] = 1.0, -1.0  # z: (ly, -lx, 0)
+_LEVER.setflags(write=False)
+
+
+@lru_cache(maxsize=64)
+def _layout(n: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+    """``owner`` (n r,): the contact of each edge, and ``membership`` (n, n r): 1 where edge
+    ``k`` belongs to contact ``i``; read-only, for ``n`` contacts of ``r`` edges each."""
+    owner = np.repeat(np.arange(n), r)
+    membership = np.repeat(np.eye(n), r, axis=1)
+    owner.setflags(write=False)
+    membership.setflags(write=False)
+    return owner, membership
+
+
+@lru_cache(maxsize=64)
+def _dual_template(n_dual: int, rows: int, budget: bool):
+    """daqp's fixed data of a dual of ``n_dual`` variables and ``rows`` rows: ``(H, upper,
+    lower, sense)``. Shared by every problem of that size and never written to (daqp copies
+    what it changes)."""
+    H = np.eye(n_dual) * DUAL_REGULARIZATION
+    upper = np.full(n_dual + rows, INF)
+    upper[n_dual : n_dual + rows - budget] = 0.0  # G_k . y - cover_k . z <= 0
+    if budget:
+        upper[-1] = 1.0  # sum z <= 1
+    lower = np.full(n_dual + rows, -INF)
+    lower[6:n_dual] = 0.0  # z >= 0
+    sense = np.zeros(n_dual + rows, dtype=np.int32)
+    return H, upper, lower, sense
+
+
+def _new_dual_model(n_dual: int, A: np.ndarray, cost: np.ndarray, budget: bool):
+    """A daqp workspace for the dual with rows ``A``, or None when daqp refuses it."""
+    H, upper, lower, sense = _dual_template(n_dual, len(A), budget)
+    model = daqp.Model()
+    model.settings = {"primal_tol": DUAL_PRIMAL_TOLERANCE, "eps_prox": 0.0}
+    exit_flag, _ = model.setup(H, cost, A, upper, lower, sense)
+    if exit_flag < 0:
+        logger.info("daqp refused the support QP's set-up (flag %d); HiGHS will solve it",
+                    exit_flag)
+        return None
+    return model
+
+
+class _SharedWorkspaces(threading.local):
+    """Per thread, one daqp workspace per dual size, lent to one-shot solves
+    (:func:`solve_once`): daqp's set-up allocates and converts about as long as a small
+    solve takes, and a workspace whose rows, cost and working set are all replaced solves
+    exactly as a new one (tested)."""
+
+    #: Most sizes kept per thread.
+    LIMIT = 32
+
+    def __init__(self) -> None:
+        self.models: dict[tuple[int, int, bool], daqp.Model] = {}
+
+    def model(self, n_dual: int, A: np.ndarray, cost: np.ndarray, budget: bool):
+        key = (n_dual, len(A), budget)
+        model = self.models.get(key)
+        if model is not None:
+            # New rows, cost and an empty working set: nothing of the last problem remains.
+            if model.update(A=A, f=cost, sense=_dual_template(*key)[3]) >= 0:
+                return model
+            del self.models[key]
+        model = _new_dual_model(n_dual, A, cost, budget)
+        if model is not None:
+            if len(self.models) >= self.LIMIT:
+                self.models.clear()
+            self.models[key] = model
+        return model
+
+    def discard(self, model) -> None:
+        """Forget ``model`` (it ended badly: the next one-shot solve sets up afresh)."""
+        for key, kept in list(self.models.items()):
+            if kept is model:
+                del self.models[key]
+
+
+_SHARED = _SharedWorkspaces()
 
 
 class ForceLimitedProblem:
     """The support problem of one contact set, set up once and solved for many wrenches.
 
     Holds a daqp workspace (mutable, not thread-safe): a planner keeps one per stance and calls
-    :meth:`solve` (or :meth:`solve_many`) for each disturbance. With ``capped=False`` it is the
-    classic unbounded cone test: ``strength_ratio`` is 0 when the wrench is in the cone of the
-    contacts' pyramids, ``inf`` otherwise (internally each contact is bounded by
-    :data:`UNSUPPORTABLE_RATIO` times the load, whatever its cap).
+    :meth:`solve` (or :meth:`solve_many`) for each disturbance; each solve starts from the
+    working set of the last one, so nearby loads solve in few iterations. With
+    ``capped=False`` it is the classic unbounded cone test: ``strength_ratio`` is 0 when the
+    wrench is in the cone of the contacts' pyramids, ``inf`` otherwise (internally each
+    contact is bounded by the load, whatever its cap).
 
     Args:
         contact_set: The stance's contacts.
@@ -140,6 +224,9 @@ class ForceLimitedProblem:
             force of the first wrench solved (its moment over the contacts' spread when the
             force is zero).
     """
+
+    #: Whether the daqp workspace is borrowed from the thread's shared ones (one-shot solves).
+    _shared_workspace = False
 
     def __init__(
         self, contact_set: ContactSet, *, capped: bool = True, load: float | None = None
@@ -152,69 +239,42 @@ class ForceLimitedProblem:
         n, r = len(cs), cs.edges
         lever = cs.positions - cs.reference
         self._length_scale = max(float((lever * lever).sum(axis=1).max()) ** 0.5, 1e-2)
-        # Each contact's frame (n, t1, t2) in the convention of stability.pyramid, and the
-        # wrench of each frame axis about the reference: K (n, 3, 6).
-        normals = cs.normals
-        # t1 = n x a / |n x a| with a = x, or y when |n_x| > 0.9; t2 = n x t1, which is
-        # (n (n . a) - a) / |n x a|.
-        use_y = np.abs(normals[:, 0]) > 0.9
-        nx, ny, nz = normals.T
-        along = np.where(use_y, ny, nx)  # n . a
-        inverse = 1.0 / np.sqrt(1.0 - along * along)  # 1 / |n x a|
-        axes = np.empty((n, 3, 3))
-        axes[:, 0] = normals
-        axes[:, 1, 0] = np.where(use_y, -nz, 0.0)
-        axes[:, 1, 1] = np.where(use_y, 0.0, nz)
-        axes[:, 1, 2] = np.where(use_y, nx, -ny)
-        axes[:, 2] = normals * along[:, None]
-        axes[:, 2, 0] -= ~use_y
-        axes[:, 2, 1] -= use_y
-        axes[:, 1:] *= inverse[:, None, None]
-        # lever x a = S a with S the lever's cross-product matrix, scaled by the spread.
-        lx, ly, lz = (lever / self._length_scale).T
-        S_t = np.zeros((n, 3, 3))  # S transposed
-        S_t[:, 1, 0], S_t[:, 2, 0] = -lz, ly
-        S_t[:, 0, 1], S_t[:, 2, 1] = lz, -lx
-        S_t[:, 0, 2], S_t[:, 1, 2] = -ly, lx
-        K = np.empty((n, 3, 6))
-        K[:, :, :3] = axes
-        np.matmul(axes, S_t, out=K[:, :, 3:])
-        # Edge j of contact i is n + mu (cos_j t1 + sin_j t2): coefficients C (n, r, 3).
-        cos, sin = _circle(r)
-        C = np.empty((n, r, 3))
-        C[:, :, 0] = 1.0
-        np.multiply(cs.mu[:, None], cos, out=C[:, :, 1])
-        np.multiply(cs.mu[:, None], sin, out=C[:, :, 2])
-        columns = C @ K  # (n, r, 6): (edge, its moment over the spread) per edge
-        owner = np.repeat(np.arange(n), r)
-        if not cs.mu.all():  # a frictionless contact has one edge, its normal
+        # Edge j of contact i is circle_j @ frame_i; its column of the Newton-Euler rows is
+        # (e, l x e / L) = circle_j @ frame_i @ [I | S(l_i)^T / L], built for all at once.
+        homogeneous = np.empty((n, 4))
+        homogeneous[:, 0] = 1.0
+        np.multiply(lever, 1.0 / self._length_scale, out=homogeneous[:, 1:])
+        wrench_rows = scaled_frames(cs.normals, cs.mu) @ (homogeneous @ _LEVER).reshape(n, 3, 6)
+        columns = edge_circle(r) @ wrench_rows  # (n, r, 6)
+        owner, membership = _layout(n, r)
+        if cs.mu.all():
+            columns = columns.reshape(n * r, 6)
+        else:  # a frictionless contact has one edge, its normal
             keep = np.ones((n, r), dtype=bool)
             keep[cs.mu == 0.0, 1:] = False
-            columns = columns[keep]
-            owner = owner[keep.ravel()]
-        columns = columns.reshape(-1, 6)
+            keep = keep.ravel()
+            columns = columns.reshape(n * r, 6)[keep]
+            owner = owner[keep]
+            membership = membership[:, keep]
         self._owner = owner
         self._n_edges = m = len(owner)
         self._columns = columns  # (m, 6): the dual's rows G_k (edge, moment / spread)
         self._G = columns.T  # (6, m) Newton-Euler over edge weights
-        self._directions = columns[:, :3]
-        # Every contact has r edges unless one is frictionless: then sums over a contact's
-        # edges need the matrix ``owner[k] == i`` (n, m) instead of a reshape.
+        #: Every contact has r edges: its edges are a contiguous block of r.
         self._uniform = m == n * r
-        self._shape = (n, r)
-        self._per_contact = None
-        if not self._uniform:
-            self._per_contact = np.zeros((n, m))
-            self._per_contact[owner, np.arange(m)] = 1.0
+        self._membership = membership  # (n, m)
+        #: Contact forces over edge weights, per load: forces.ravel() = P (directions @ u).
+        self._directions = (membership[:, None, :] * columns[:, :3].T[None]).reshape(3 * n, m)
         limits = cs.effector_limits
         self._effector_caps = np.array(list(limits.values()), dtype=float)
-        limited = np.array([cs.effectors.index(name) for name in limits], dtype=int)
-        #: Membership (e, n) of the capped effectors' contacts.
-        self._per_effector = (cs.effector_index[None, :] == limited[:, None]).astype(float)
+        self._per_effector = None  # (e, n) membership of the capped effectors' contacts
+        self._effector_membership = None  # (e, m)
+        if limits:
+            limited = np.array([cs.effectors.index(name) for name in limits], dtype=int)
+            self._per_effector = (cs.effector_index[None, :] == limited[:, None]).astype(float)
+            self._effector_membership = self._per_effector @ membership
         self._load: float | None = None
-        self._model: daqp.Model | None = None
-        self._cover_cache: np.ndarray | None = None
-        self._cap_rows_cache: np.ndarray | None = None
+        self._model = None
         self._repair_cache: np.ndarray | None = None
         if load is not None:
             self._prepare(float(load))
@@ -236,101 +296,107 @@ class ForceLimitedProblem:
     def _prepare(self, load: float) -> None:
         if not (math.isfinite(load) and load > 0.0):
             raise StabilityInputError(f"load must be a finite number > 0 [N], got {load!r}")
+        cs = self.contact_set
+        n = len(cs)
         self._load = load
-        self._scale = np.full(6, load)
-        self._scale[3:] *= self._length_scale
+        moment_scale = load * self._length_scale
+        self._scale = np.array([load, load, load, moment_scale, moment_scale, moment_scale])
         m = self._n_edges
         owner = self._owner
         # Caps the solver sees: (P / cap) * (edge sums) <= s, for caps below UNBOUNDED_CAP
         # loads, as dual rows G_k . y - sum_caps coef z_cap <= 0 (one z per kept cap).
         if self.capped:
-            contact_coef = load / self.contact_set.max_force
+            contact_coef = load / cs.max_force
         else:  # the cone ignores the caps: bound each contact by the load instead
-            contact_coef = np.ones(len(self.contact_set))
-        kept = contact_coef >= 1.0 / UNBOUNDED_CAP
-        kc = int(kept.sum())
-        self._kept_contacts = np.flatnonzero(kept)
-        kept_effectors = np.zeros(0, dtype=int)
+            contact_coef = np.ones(n)
+        all_kept = float(contact_coef.min()) >= 1.0 / UNBOUNDED_CAP
+        if all_kept:
+            self._kept_contacts = np.arange(n)
+        else:
+            self._kept_contacts = np.flatnonzero(contact_coef >= 1.0 / UNBOUNDED_CAP)
+        kc = len(self._kept_contacts)
+        kept_effectors: list[int] = []
+        effector_coef: list[float] = []
         if self.capped and len(self._effector_caps):
-            effector_coef = load / self._effector_caps
-            kept_effectors = np.flatnonzero(effector_coef >= 1.0 / UNBOUNDED_CAP)
-        self._kept_effectors = kept_effectors
+            effector_coef = [load / cap for cap in self._effector_caps.tolist()]
+            kept_effectors = [e for e, coef in enumerate(effector_coef)
+                              if coef >= 1.0 / UNBOUNDED_CAP]
+        self._kept_effectors = np.array(kept_effectors, dtype=int)
         k = kc + len(kept_effectors)
         n_dual = 6 + k
         A = np.zeros((m + (1 if k else 0), n_dual))
         A[:m, :6] = self._columns
-        edges = np.arange(m)
-        if kc == len(kept):  # every contact cap kept: column 6 + i for contact i
-            A[edges, 6 + owner] = -contact_coef[owner]
+        if all_kept:  # column 6 + i for contact i
+            A[np.arange(m), 6 + owner] = -contact_coef[owner]
         elif kc:
-            column_of = np.full(len(kept), -1)
+            column_of = np.full(n, -1)
             column_of[self._kept_contacts] = np.arange(kc)
             columns = column_of[owner]
             covered = columns >= 0
-            A[edges[covered], 6 + columns[covered]] = -contact_coef[owner[covered]]
-        if len(kept_effectors):
-            members = self._per_effector[kept_effectors][:, owner].T > 0.0  # (m, e)
-            A[:m, 6 + kc :] = members * -effector_coef[kept_effectors]
+            A[np.flatnonzero(covered), 6 + columns[covered]] = -contact_coef[owner[covered]]
+        if kept_effectors:
+            coef = np.array([effector_coef[e] for e in kept_effectors])
+            A[:m, 6 + kc :] = self._effector_membership[kept_effectors].T * -coef
         if k:
             A[m, 6:] = 1.0  # the budget: sum z <= 1
         self._dual_A = A
         self._edge_rows = A[:m]  # G_k . y - cover_k . z per edge
-        self._cover_cache = None
-        self._cap_rows_cache = None
         self._repair_cache = None
+        # The loose repair of the lower bound (every kept cap's multiplier raised by the
+        # largest row violation over its coefficient) needs every edge covered by its own
+        # contact's cap; then the raise costs sum(1 / coef) in total.
+        self._repair_weight = float((1.0 / contact_coef).sum()) if all_kept else None
+        # One product of ``_checks`` with the edge weights gives the Newton-Euler rows, every
+        # real cap's share (kept or not) and the contact forces [N].
+        n_caps = n + len(self._effector_caps)
+        checks = np.empty((6 + n_caps + 3 * n, m))
+        checks[:6] = self._G
+        if self.capped:
+            shares = load / cs.max_force
+        else:
+            shares = contact_coef
+        np.multiply(self._membership, shares[:, None], out=checks[6 : 6 + n])
+        if len(self._effector_caps):
+            np.multiply(self._effector_membership, (load / self._effector_caps)[:, None],
+                        out=checks[6 + n : 6 + n_caps])
+        np.multiply(self._directions, load, out=checks[6 + n_caps :])
+        self._checks = checks
+        self._n_caps = n_caps
         self._cost = np.zeros(n_dual)
+        self._cost_head = self._cost[:6]
         self._n_dual = n_dual
-        upper = np.full(n_dual + len(A), INF)
-        upper[n_dual : n_dual + m] = 0.0
-        lower = np.full(n_dual + len(A), -INF)
-        lower[6:n_dual] = 0.0  # z >= 0
-        if k:
-            upper[-1] = 1.0
-        self._model = daqp.Model()
-        self._model.settings = {"primal_tol": DUAL_PRIMAL_TOLERANCE, "eps_prox": 0.0}
-        exit_flag, _ = self._model.setup(
-            np.eye(n_dual) * DUAL_REGULARIZATION,
-            self._cost,
-            A,
-            upper,
-            lower,
-            np.zeros(len(upper), dtype=np.int32),
-        )
-        if exit_flag < 0:
-            logger.info("daqp refused the support QP's set-up (flag %d); HiGHS will solve it",
-                        exit_flag)
-            self._model = None
+        if self._shared_workspace:
+            self._model = _SHARED.model(n_dual, A, self._cost, bool(k))
+        else:
+            self._model = _new_dual_model(n_dual, A, self._cost, bool(k))
 
     @property
     def _cover(self) -> np.ndarray:
         """(m, k): how much each kept cap's multiplier covers each edge's dual row."""
-        if self._cover_cache is None:
-            self._cover_cache = -self._dual_A[: self._n_edges, 6:]
-        return self._cover_cache
+        return -self._dual_A[: self._n_edges, 6:]
 
     @property
     def _cap_rows(self) -> np.ndarray:
         """The primal's kept cap rows (k, m) over the edge weights (each ``<= s``)."""
-        if self._cap_rows_cache is None:
-            self._cap_rows_cache = np.ascontiguousarray(self._cover.T)
-        return self._cap_rows_cache
+        return np.ascontiguousarray(self._cover.T)
 
     @property
     def _repair(self) -> np.ndarray:
         """For each edge, the kept cap whose multiplier repairs a violated dual row: its own
         contact's if kept, else an effector cap that covers it; -1 when none does."""
         if self._repair_cache is None:
+            cover = self._cover
             column_of = np.full(len(self.contact_set), -1)
             column_of[self._kept_contacts] = np.arange(len(self._kept_contacts))
             repair = column_of[self._owner]
-            for column in range(self._cover.shape[1] - 1, len(self._kept_contacts) - 1, -1):
-                repair[(repair < 0) & (self._cover[:, column] > 0.0)] = column
+            for column in range(cover.shape[1] - 1, len(self._kept_contacts) - 1, -1):
+                repair[(repair < 0) & (cover[:, column] > 0.0)] = column
             self._repair_cache = repair
         return self._repair_cache
 
     def _scaled(self, wrench) -> np.ndarray:
         wrench = np.asarray(wrench, dtype=float)
-        if wrench.shape != (6,) or not np.isfinite(wrench).all():
+        if wrench.shape != (6,) or not all(map(math.isfinite, wrench.tolist())):
             raise StabilityInputError(
                 f"wrench must be 6 finite numbers [N, N m], got {wrench.tolist()}"
             )
@@ -343,29 +409,18 @@ class ForceLimitedProblem:
     # -- answers ---------------------------------------------------------------------------
 
     def _forces(self, u: np.ndarray) -> np.ndarray:
-        weighted = u[:, None] * self._directions
-        if self._uniform:
-            return self._load * weighted.reshape(*self._shape, 3).sum(axis=1)
-        return self._load * (self._per_contact @ weighted)
+        return (self._checks[6 + self._n_caps :] @ u).reshape(-1, 3)
 
     def _upper_bound(self, u: np.ndarray) -> float:
         """The largest share of any real cap (kept or not) the edge weights ``u`` use."""
-        if self._uniform:
-            normal = self._load * u.reshape(self._shape).sum(axis=1)  # [N] per contact
-        else:
-            normal = self._load * (self._per_contact @ u)
-        ratio = float((normal / self.contact_set.max_force).max())
-        if len(self._effector_caps):
-            ratio = max(ratio, float((self._per_effector @ normal / self._effector_caps).max()))
-        return max(ratio, 0.0)
+        return max(float((self._checks[6 : 6 + self._n_caps] @ u).max()), 0.0)
 
-    def _answer(self, ratio: float, u: np.ndarray | None, residual: float | None, exact: bool,
-                lower: float | None) -> Support:
+    def _answer(self, ratio: float, forces: np.ndarray | None, residual: float | None,
+                exact: bool, lower: float | None) -> Support:
         if not self.capped:
             ratio = 0.0 if math.isfinite(ratio) else math.inf
             lower = ratio
             exact = True
-        forces = None if u is None else self._forces(u)
         if residual is not None:
             residual *= self._load
         return Support(ratio, forces, exact=exact, lower_bound=ratio if exact else lower,
@@ -382,32 +437,42 @@ class ForceLimitedProblem:
     def _solve_scaled(self, b: np.ndarray) -> Support:
         if self._model is None:
             return self._exact(b)
-        cost = self._cost
-        np.negative(b, out=cost[:6])
-        self._model.update(f=cost)
+        np.negative(b, out=self._cost_head)
+        self._model.update(f=self._cost)
         x, _, flag, info = self._model.solve()
         if flag not in DAQP_SOLVED:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
             return self._exact(b)
-        u = info["lam"][self._n_dual : self._n_dual + self._n_edges].clip(min=0.0)
-        residual = float(np.abs(self._G @ u - b).max())
+        u = np.maximum(info["lam"][self._n_dual : self._n_dual + self._n_edges], 0.0)
+        values = self._checks @ u
+        errors = (values[:6] - b).tolist()
+        # (A sum of absolute values is finite exactly when every entry is.)
+        residual = max(map(abs, errors)) if math.isfinite(sum(map(abs, errors))) else math.inf
         if residual <= FEASIBILITY_TOLERANCE:
+            forces = values[6 + self._n_caps :].reshape(-1, 3)
             if not self.capped:  # forces in the cone: supported
-                return self._answer(0.0, u, residual, True, 0.0)
-            upper = self._upper_bound(u)
-            lower = self._lower_bound(b, x)
-            decided = upper <= 1.0 - DECISION_WINDOW or lower > 1.0 + DECISION_WINDOW
-            # A lower bound above the upper one (beyond the regularisation's effect on the
-            # multipliers, about 3e-8 relative) means the forces' residual, within tolerance,
-            # hides an infeasibility: only the exact LP can tell.
-            consistent_bounds = lower <= upper * (1.0 + BOUND_CONSISTENCY)
-            if decided and consistent_bounds and upper <= lower * (1.0 + RATIO_GAP):
-                return self._answer(upper, u, residual, False, lower)
-        elif self._lower_bound(b, x) >= UNSUPPORTABLE_RATIO:
+                return self._answer(0.0, forces, residual, True, 0.0)
+            upper = max(max(values[6 : 6 + self._n_caps].tolist()), 0.0)
+            lower = self._lower_bound(b, x, tight=False)
+            if not self._accepted(upper, lower):
+                lower = self._lower_bound(b, x, tight=True)
+            if self._accepted(upper, lower):
+                return self._answer(upper, forces, residual, False, lower)
+        elif self._lower_bound(b, x, tight=True) >= UNSUPPORTABLE_RATIO:
             # The contacts would need a million times their limits; the multipliers of an
             # infeasible LP are meaningless, and the dual bound alone is the certificate.
             return self._answer(math.inf, None, None, True, math.inf)
         return self._exact(b)
+
+    @staticmethod
+    def _accepted(upper: float, lower: float) -> bool:
+        """Whether bounds ``lower <= s* <= upper`` decide the answer without an exact LP."""
+        decided = upper <= 1.0 - DECISION_WINDOW or lower > 1.0 + DECISION_WINDOW
+        # A lower bound above the upper one (beyond the regularisation's effect on the
+        # multipliers, about 3e-8 relative) means the forces' residual, within tolerance,
+        # hides an infeasibility: only the exact LP can tell.
+        consistent_bounds = lower <= upper * (1.0 + BOUND_CONSISTENCY)
+        return decided and consistent_bounds and upper <= lower * (1.0 + RATIO_GAP)
 
     def solve_many(self, wrenches) -> list[Support]:
         """:meth:`solve` for each row of ``wrenches``, shape (k, 6) [N, N m]: one stance,
@@ -426,15 +491,29 @@ class ForceLimitedProblem:
         scaled = wrenches / self._scale
         return [self._solve_scaled(b) for b in scaled]
 
-    def _lower_bound(self, b: np.ndarray, x: np.ndarray) -> float:
-        """``s* >= b . y / sum z`` for the dual point ``(y, z)`` made exactly feasible."""
+    def _lower_bound(self, b: np.ndarray, x: np.ndarray, *, tight: bool) -> float:
+        """``s* >= b . y / sum z`` for the dual point ``(y, z)`` made exactly feasible.
+
+        The loose repair (``tight=False``) raises every kept contact cap's multiplier by the
+        largest row violation over that cap's coefficient, which covers every row; the tight
+        one raises each multiplier by what its own rows need (and handles caps left out of
+        the solver's problem). With the unclipped ``z`` the violations can only be larger
+        (cover >= 0): both are conservative.
+        """
         y = x[:6]
         gain = float(b @ y)
-        if gain <= 0.0:
+        if not gain > 0.0:  # (NaN included)
             return 0.0
-        z = x[6:].clip(min=0.0)
-        # With the unclipped z the deficit can only be larger (cover >= 0): conservative.
         deficit = self._edge_rows @ x
+        if not tight:
+            if self._repair_weight is None:
+                return 0.0
+            total = sum(v for v in x[6:].tolist() if v > 0.0)
+            worst = float(deficit.max())
+            if worst > 0.0:
+                total += worst * self._repair_weight
+            return gain / total * (1.0 - BOUND_ROUNDING) if total > 0.0 else math.inf
+        z = x[6:].clip(min=0.0)
         slack = 1e-12 * (1.0 + float(np.abs(y).max()))
         short = deficit > slack
         if short.any():
@@ -444,7 +523,7 @@ class ForceLimitedProblem:
             need = deficit[short] / self._cover[short, columns]
             np.maximum.at(z, columns, z[columns] + need)
         total = float(z.sum())
-        return gain / total if total > 0.0 else math.inf
+        return gain / total * (1.0 - BOUND_ROUNDING) if total > 0.0 else math.inf
 
     def solve_exact(self, wrench) -> Support:
         """The same problem as an LP, solved by HiGHS through scipy: exact, ~100x slower."""
@@ -453,8 +532,9 @@ class ForceLimitedProblem:
     def _exact(self, b: np.ndarray) -> Support:
         self.fallbacks += 1
         m = len(self._owner)
-        k = len(self._cap_rows)
-        A_ub = np.hstack([self._cap_rows, -np.ones((k, 1))])
+        cap_rows = self._cap_rows
+        k = len(cap_rows)
+        A_ub = np.hstack([cap_rows, -np.ones((k, 1))])
         lp = LinearProgram(
             A_eq=np.hstack([self._G, np.zeros((6, 1))]),
             b_eq=b,
@@ -475,7 +555,7 @@ class ForceLimitedProblem:
         # The forces use at least the LP's optimum; more only when a cap left out of the
         # solver's problem binds (then the optimum is bracketed).
         exact = upper <= optimum * (1.0 + 1e-9) + 1e-12
-        return self._answer(upper, u, residual, exact, min(optimum, upper))
+        return self._answer(upper, self._forces(u), residual, exact, min(optimum, upper))
 
     # -- for other formulations (the CoM region) -------------------------------------------
 
@@ -489,4 +569,23 @@ class ForceLimitedProblem:
 
     def edge_forces(self, u: np.ndarray) -> np.ndarray:
         """Contact forces [N], shape (n, 3), of edge weights ``u`` at the current load."""
+        if self._load is None:
+            raise StabilityInputError("the problem has no load scale before its first solve")
         return self._forces(np.asarray(u, dtype=float))
+
+
+class _OneShotProblem(ForceLimitedProblem):
+    """A problem solved once: its daqp workspace is the thread's shared one of its size."""
+
+    _shared_workspace = True
+
+
+def solve_once(contact_set: ContactSet, wrench, *, capped: bool = True,
+               load: float | None = None) -> Support:
+    """:meth:`ForceLimitedProblem.solve` for a single wrench, without a workspace of its own
+    (the one-shot path of :func:`stability.evaluate`); same checks, same answer."""
+    problem = _OneShotProblem(contact_set, capped=capped, load=load)
+    answer = problem.solve(wrench)
+    if problem.fallbacks and problem._model is not None:
+        _SHARED.discard(problem._model)  # it ended undecided: the next one starts afresh
+    return answer

@@ -14,7 +14,7 @@ import numpy as np
 from stability.contact_set import ContactSet
 from stability.errors import UnknownMethodError
 from stability.gauge import SpanHull
-from stability.lp import ForceLimitedProblem, Support
+from stability.lp import Support, solve_once
 from stability.minkowski import DEFAULT_MAX_VERTICES, minkowski_hull
 from stability.zmp import zmp_support
 
@@ -37,11 +37,11 @@ class Method:
 
 
 def _lp(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:
-    return ForceLimitedProblem(contact_set, load=options.get("load")).solve(wrench)
+    return solve_once(contact_set, wrench, load=options.get("load"))
 
 
 def _cone(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:
-    return ForceLimitedProblem(contact_set, capped=False, load=options.get("load")).solve(wrench)
+    return solve_once(contact_set, wrench, capped=False, load=options.get("load"))
 
 
 def _hull(contact_set: ContactSet, wrench: np.ndarray, options: dict) -> Support:

@@ -14,6 +14,9 @@ The pyramid is inscribed in the friction cone, so it never claims more friction 
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
+
 import numpy as np
 
 from stability.errors import StabilityInputError
@@ -54,6 +57,45 @@ def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
     t2 = cross(normals, t1)
     return t1, t2
+
+
+#: Up to this many contacts, :func:`scaled_frames` works on Python floats: one numpy call
+#: costs about as much as twenty float operations, and a frame needs about twenty.
+_FLOAT_FRAMES = 24
+
+
+def scaled_frames(normals: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """Each contact's frame with its tangents scaled by friction: rows ``n, mu t1, mu t2``,
+    shape (n, 3, 3), for unit normals.
+
+    Edge ``j`` of the pyramid is ``(1, cos(2 pi j / r), sin(2 pi j / r)) @ frame``
+    (:func:`edge_circle`). With ``s = |n x a| = sqrt(1 - (n . a)^2)``, ``t1 = n x a / s`` and
+    ``t2 = n x t1 = (n (n . a) - a) / s``.
+    """
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    mu = np.asarray(mu, dtype=float).reshape(-1)
+    if len(normals) > _FLOAT_FRAMES:
+        t1, t2 = tangent_basis(normals)
+        return np.stack([normals, mu[:, None] * t1, mu[:, None] * t2], axis=1)
+    rows = []
+    for (x, y, z), friction in zip(normals.tolist(), mu.tolist(), strict=True):
+        if abs(x) > 0.9:  # a = (0, 1, 0): n x a = (-z, 0, x)
+            k = friction / math.sqrt(1.0 - y * y)
+            rows.append((x, y, z, -z * k, 0.0, x * k, x * y * k, (y * y - 1.0) * k, z * y * k))
+        else:  # a = (1, 0, 0): n x a = (0, z, -y)
+            k = friction / math.sqrt(1.0 - x * x)
+            rows.append((x, y, z, 0.0, z * k, -y * k, (x * x - 1.0) * k, y * x * k, z * x * k))
+    return np.array(rows).reshape(-1, 3, 3)
+
+
+@lru_cache(maxsize=MAX_EDGES)
+def edge_circle(edges: int) -> np.ndarray:
+    """Rows ``(1, cos(2 pi j / r), sin(2 pi j / r))`` for ``j = 0 .. r-1``, shape (r, 3),
+    read-only: multiplied by :func:`scaled_frames` they give the pyramid's edges."""
+    angles = 2.0 * np.pi * np.arange(edges) / edges
+    circle = np.column_stack([np.ones(edges), np.cos(angles), np.sin(angles)])
+    circle.setflags(write=False)
+    return circle
 
 
 def edge_directions(normals: np.ndarray, mu: np.ndarray, edges: int = 4) -> np.ndarray:

@@ -68,18 +68,54 @@ def disturbance_wrench(
     com = point("com", com)
     mass = robot_mass("mass", mass)
     reference = vector("reference", reference)
-    force = mass * vector("gravity", gravity)
-    moment = np.zeros(3)
+    return np.array(
+        disturbance_values(
+            com, mass, reference, gravity_values(gravity),
+            com_acceleration, angular_momentum_rate, external_wrench,
+        )
+    )
+
+
+#: :data:`DEFAULT_GRAVITY`, validated once: the gravity of almost every call.
+_DEFAULT_GRAVITY_VALUES = vector("gravity", DEFAULT_GRAVITY).tolist()
+
+
+def gravity_values(gravity) -> list[float]:
+    """``gravity`` [m/s^2] validated as a vector, as three floats."""
+    if gravity is DEFAULT_GRAVITY:
+        return list(_DEFAULT_GRAVITY_VALUES)
+    return vector("gravity", gravity).tolist()
+
+
+def disturbance_values(
+    com: np.ndarray,
+    mass: float,
+    reference: np.ndarray,
+    gravity: list[float],
+    com_acceleration=None,
+    angular_momentum_rate=None,
+    external_wrench=None,
+) -> list[float]:
+    """:func:`disturbance_wrench` as six floats, for a validated ``com`` [m], ``mass`` [kg],
+    ``reference`` [m] and ``gravity`` (from :func:`gravity_values`); the optional terms are
+    validated here. Plain float arithmetic: a few numpy calls would cost more than all of it.
+    """
+    fx, fy, fz = (mass * g for g in gravity)
+    mx = my = mz = 0.0
     if com_acceleration is not None:
-        force = force - mass * vector("com_acceleration", com_acceleration)
+        ax, ay, az = vector("com_acceleration", com_acceleration).tolist()
+        fx, fy, fz = fx - mass * ax, fy - mass * ay, fz - mass * az
     if angular_momentum_rate is not None:
-        moment = moment - vector("angular_momentum_rate", angular_momentum_rate)
+        lx, ly, lz = vector("angular_momentum_rate", angular_momentum_rate).tolist()
+        mx, my, mz = mx - lx, my - ly, mz - lz
     if external_wrench is not None:
-        external = vector("external_wrench", external_wrench, size=6)
-        force = force + external[:3]
-        moment = moment + external[3:]
-    moment = moment + cross(com - reference, force)
-    return np.concatenate([force, moment])
+        ex, ey, ez, tx, ty, tz = vector("external_wrench", external_wrench, size=6).tolist()
+        fx, fy, fz = fx + ex, fy + ey, fz + ez
+        mx, my, mz = mx + tx, my + ty, mz + tz
+    (cx, cy, cz), (ox, oy, oz) = com.tolist(), reference.tolist()
+    dx, dy, dz = cx - ox, cy - oy, cz - oz  # the moment of the force at the CoM
+    return [fx, fy, fz, mx + (dy * fz - dz * fy), my + (dz * fx - dx * fz),
+            mz + (dx * fy - dy * fx)]
 
 
 def edge_wrenches(

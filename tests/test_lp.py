@@ -192,7 +192,11 @@ def test_bounds_bracket_the_exact_optimum():
         if answer.exact:
             continue
         fast += 1
-        assert answer.lower_bound <= exact.strength_ratio * (1 + 1e-12)
+        # HiGHS's optimum is exact to its own tolerance: its forces miss the load by ~1e-12
+        # (scaled), which moves its ratio by |y| times that (measured: a dual bound proven
+        # feasible in rational arithmetic sat 5e-12 above it); test_lp_bounds proves the
+        # bound itself exactly.
+        assert answer.lower_bound <= exact.strength_ratio * (1 + 1e-9)
         assert answer.strength_ratio >= exact.strength_ratio * (1 - 1e-7)
         assert answer.strength_ratio <= answer.lower_bound * (1 + lp_module.RATIO_GAP)
         assert answer.residual <= 1e-6 * MASS * STANDARD_GRAVITY

@@ -1,0 +1,214 @@
+"""The fast path's certificates, checked exactly; the one-shot path's shared daqp workspaces.
+
+The lower bound is checked in rational arithmetic: daqp's dual point ``y`` with the least
+multipliers that make it exactly feasible is the best bound that ``y`` certifies, and the
+reported bound must not exceed it. The upper bound, the forces and their residual are
+recomputed here from the contacts alone.
+"""
+
+import threading
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from scipy.optimize import nnls
+
+import stability.lp as lp_module
+from stability import (
+    STANDARD_GRAVITY,
+    ContactSet,
+    ForceLimitedProblem,
+    disturbance_wrench,
+)
+from stability.examples import ladder_stance
+from stability.pyramid import edge_circle, edge_directions, scaled_frames, tangent_basis
+from tests.stances import balanced_stance, random_com
+
+MASS = 48.0
+LOAD = MASS * STANDARD_GRAVITY
+
+
+class _Recording:
+    """Wraps a daqp model and keeps the last dual point it returned."""
+
+    def __init__(self, model):
+        self.model = model
+        self.x = None
+
+    def update(self, **kwargs):
+        return self.model.update(**kwargs)
+
+    def solve(self):
+        x, fval, flag, info = self.model.solve()
+        self.x = x
+        return x, fval, flag, info
+
+
+def _best_bound(problem, b, x) -> Fraction:
+    """``b . y / sum_i z_i`` with ``z_i = max(0, max_j G_ij . y) / c_i``: the least exactly
+    feasible multipliers for ``y`` (contact caps only), in rational arithmetic on the
+    problem's own rows."""
+    y = [Fraction(v) for v in x[:6]]
+    gain = sum(Fraction(float(v)) * w for v, w in zip(b, y, strict=True))
+    columns = problem._columns
+    need: dict[int, Fraction] = {}
+    for k, owner in enumerate(problem._owner.tolist()):
+        row = sum(Fraction(float(g)) * w for g, w in zip(columns[k], y, strict=True))
+        need[owner] = max(need.get(owner, Fraction(0)), row)
+    coef = problem.load / problem.contact_set.max_force
+    total = sum(value / Fraction(float(coef[i])) for i, value in need.items())
+    return gain / total
+
+
+def _independent_columns(contacts, reference, length):
+    """Edge wrenches (e, (p - o) x e / length), from numpy's cross and the pyramid's own
+    tangent basis."""
+    rows = []
+    for contact in contacts:
+        t1, t2 = tangent_basis(contact.normal[None])
+        for j in range(4):
+            angle = 2 * np.pi * j / 4
+            edge = contact.normal + contact.mu * (np.cos(angle) * t1[0] + np.sin(angle) * t2[0])
+            rows.append(np.r_[edge, np.cross(contact.position - reference, edge) / length])
+    return np.array(rows)
+
+
+def _cases():
+    rng = np.random.default_rng(21)
+    cases = []
+    for _ in range(30):
+        contacts, com = balanced_stance(rng, int(rng.integers(3, 9)))
+        cases.append((contacts, com))
+    for per_limb in (1, 2, 5):
+        contacts = ladder_stance(per_limb, hand_limit=120.0)
+        for _ in range(4):
+            cases.append((contacts, rng.uniform([-0.45, -0.1, 0.5], [0.0, 0.1, 1.0])))
+    return cases
+
+
+def test_fast_bounds_are_certified_exactly():
+    fast = 0
+    for contacts, com in _cases():
+        contact_set = ContactSet.build(contacts)
+        problem = ForceLimitedProblem(contact_set, load=LOAD)
+        recording = _Recording(problem._model)
+        problem._model = recording
+        wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
+        answer = problem.solve(wrench)
+        if answer.exact:
+            continue
+        fast += 1
+        # The rows the certificate is about are the contacts' edge wrenches.
+        length = float(problem.wrench_scale[3] / LOAD)
+        expected = _independent_columns(contacts, contact_set.reference, length)
+        assert np.abs(problem._columns - expected).max() <= 1e-13
+        # Lower bound: no more than the best bound daqp's y certifies exactly.
+        b = wrench / problem.wrench_scale
+        assert Fraction(answer.lower_bound) <= _best_bound(problem, b, recording.x)
+        # Upper bound: the forces' largest share of a cap, from the forces themselves.
+        forces = answer.forces
+        shares = [float(c.normal @ f) / c.max_force for c, f in zip(contacts, forces,
+                                                                        strict=True)]
+        assert answer.strength_ratio == pytest.approx(max(shares), rel=1e-12, abs=1e-15)
+        # Each force inside its pyramid: a non-negative combination of its edges.
+        for contact, force in zip(contacts, forces, strict=True):
+            edges = edge_directions(contact.normal[None], [contact.mu], 4)[0]
+            _, distance = nnls(edges.T, force)
+            assert distance <= 1e-9 * LOAD
+        # Newton-Euler: the forces apply the wrench to 1e-6 of the load.
+        total = np.zeros(6)
+        for contact, force in zip(contacts, forces, strict=True):
+            total += np.r_[force, np.cross(contact.position - contact_set.reference, force)]
+        assert np.abs(total - wrench).max() <= 1e-6 * LOAD * 1.01
+        assert answer.residual <= 1e-6 * LOAD
+    assert fast >= 30
+
+
+def test_loose_repair_never_exceeds_the_tight_one():
+    for contacts, com in _cases()[:20]:
+        contact_set = ContactSet.build(contacts)
+        problem = ForceLimitedProblem(contact_set, load=LOAD)
+        recording = _Recording(problem._model)
+        problem._model = recording
+        wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
+        problem.solve(wrench)
+        b = wrench / problem.wrench_scale
+        x = recording.x.copy()
+        x[6:] -= 1e-7  # every row short by about 1e-7: both repairs must act
+        loose = problem._lower_bound(b, x, tight=False)
+        tight = problem._lower_bound(b, x, tight=True)
+        assert loose <= tight * (1 + 1e-15)
+        assert Fraction(loose) <= _best_bound(problem, b, x)
+
+
+def _wrench_cases(seed: int, count: int):
+    rng = np.random.default_rng(seed)
+    cases = []
+    for _ in range(count):
+        n = int(rng.integers(3, 7))
+        contacts, com = balanced_stance(rng, n, n_effectors=2)
+        limits = {"effector_0": 300.0} if rng.uniform() < 0.5 else None
+        contact_set = ContactSet.build(contacts, limits)
+        wrench = -disturbance_wrench(random_com(rng) if rng.uniform() < 0.3 else com, MASS,
+                                     reference=contact_set.reference)
+        cases.append((contact_set, wrench))
+    return cases
+
+
+def _same(a, b) -> bool:
+    if a.forces is None or b.forces is None:
+        forces_equal = a.forces is None and b.forces is None
+    else:
+        forces_equal = np.array_equal(a.forces, b.forces)
+    return (a.strength_ratio == b.strength_ratio and a.lower_bound == b.lower_bound
+            and a.exact == b.exact and forces_equal)
+
+
+@pytest.mark.parametrize("capped", [True, False])
+def test_one_shot_workspace_solves_as_a_new_one(capped):
+    """Shared workspaces of equal sizes, reused across stances and loads, answer exactly as
+    a problem with its own workspace."""
+    for contact_set, wrench in _wrench_cases(5, 40):
+        own = ForceLimitedProblem(contact_set, capped=capped, load=LOAD).solve(wrench)
+        once = lp_module.solve_once(contact_set, wrench, capped=capped, load=LOAD)
+        assert _same(own, once)
+
+
+def test_one_shot_workspaces_are_per_thread():
+    cases = _wrench_cases(6, 30)
+    expected = [ForceLimitedProblem(cs, load=LOAD).solve(w) for cs, w in cases]
+    failures = []
+
+    def work(offset):
+        for index in range(len(cases)):
+            i = (index + offset) % len(cases)
+            answer = lp_module.solve_once(cases[i][0], cases[i][1], load=LOAD)
+            if not _same(answer, expected[i]):
+                failures.append(i)
+
+    threads = [threading.Thread(target=work, args=(k * 7,)) for k in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not failures
+
+
+@pytest.mark.parametrize("count", [5, 24, 25, 60])
+def test_scaled_frames_follow_the_pyramid_convention(count):
+    """Both the float loop (<= 24 contacts) and the array path give rows n, mu t1, mu t2."""
+    rng = np.random.default_rng(count)
+    normals = rng.normal(size=(count, 3))
+    normals[0] = [0.95, 0.2, 0.0]  # |n_x| > 0.9: the helper axis is y
+    normals[1] = [0.0, 0.0, 1.0]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    mu = rng.uniform(0.0, 1.0, count)
+    mu[2] = 0.0
+    frames = scaled_frames(normals, mu)
+    t1, t2 = tangent_basis(normals)
+    assert np.abs(frames[:, 0] - normals).max() <= 1e-15
+    assert np.abs(frames[:, 1] - mu[:, None] * t1).max() <= 1e-15
+    assert np.abs(frames[:, 2] - mu[:, None] * t2).max() <= 1e-15
+    for edges in (3, 4, 8):
+        assert np.abs(edge_circle(edges) @ frames - edge_directions(normals, mu, edges)).max() \
+            <= 1e-15
