@@ -327,6 +327,8 @@ class _Runner:
                 self.limb_slots[name] = np.array(
                     [i for i, n in enumerate(servo) if n in chain and n not in shared
                      and n not in fingers], dtype=int)
+            self._grasps: dict[tuple[str, int], np.ndarray] = {}
+            self._closers: dict = {}
             #: guarded place: limb -> its chain's targets frozen at touch-down
             self.frozen: dict[str, np.ndarray] = {}
             #: ... and after the place, the offset from the plan they keep until it moves
@@ -374,7 +376,7 @@ class _Runner:
                 continue
             mode = phase.hands.get(hand, "plan")
             if mode == "hold":
-                grasp = self.timeline.grasp(hand, t)[self.servo_plan[slots]]
+                grasp = self._grasp(hand, t)
                 targets[slots] = np.minimum(grasp + squeeze, self.upper[slots])
                 velocities[slots] = 0.0
             elif mode == "open":
@@ -386,6 +388,33 @@ class _Runner:
             targets[self.limb_slots[limb]] = frozen
             velocities[self.limb_slots[limb]] = 0.0
         return q, targets, velocities, plan_t
+
+    def _grasp(self, hand: str, t: float) -> np.ndarray:
+        """Finger targets of a holding hand, its servo slots' order [rad]: the plan's grasp,
+        or with ``grasp_gap`` set, the paper's bisection of each finger to that gap from the
+        rung at the plan's hand pose (cached per grasp)."""
+        index, q, rung = self.timeline.grasp_entry(hand, t)
+        slots = self.finger_slots[hand]
+        gap = self.settings.grasp_gap
+        if gap is None or rung is None:
+            return q[self.servo_plan[slots]]
+        key = (hand, index)
+        if key not in self._grasps:
+            import pinocchio as pin
+
+            from ik.fingers import FingerCloser
+
+            scene = self.scene
+            closer = self._closers.setdefault(hand, FingerCloser(scene, hand))
+            pin.forwardKinematics(scene.model, self.data, q[self.to_scene])
+            T_world_hand = self.data.oMi[closer.hand_joint].homogeneous
+            angles = closer.close(T_world_hand, scene.rung(rung), gap)
+            servo = self.simulation.servo_joints
+            self._grasps[key] = np.array([angles.get(servo[i], q[self.servo_plan[i]])
+                                          for i in slots])
+            logger.debug("grasp of %s on rung %d: %s", hand, rung,
+                         np.round(self._grasps[key], 3))
+        return self._grasps[key]
 
     def _guard(self, t: float, previous: Phase, phase: Phase) -> None:
         """Guarded place at a phase change: a limb frozen at touch-down keeps that offset

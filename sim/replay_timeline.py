@@ -72,6 +72,11 @@ class Timeline:
         self.grasp_q: dict[str, list[tuple[float, np.ndarray]]] = {
             h: [(-math.inf, first.waypoints[0].q)] for h in hands
         }
+        #: hand -> the rung (index, or None) of each of those grasps
+        self.grasp_rung: dict[str, list[int | None]] = {
+            h: [None if start_stance.holds[h] is None or start_stance.holds[h].ground
+                else start_stance.holds[h].rung] for h in hands
+        }
         times: list[float] = []
         plan_times: list[float] = []
         qs: list[np.ndarray] = []
@@ -116,10 +121,14 @@ class Timeline:
             ):
                 # close around the plan's grasp: the first later waypoint that holds with it
                 grasp = segment.waypoints[-1].q
+                arrival = segment.whitelist.holds.get(limb)
                 for later in segments[index + 1:]:
                     if later.support.holds[limb] is not None:
                         grasp = later.waypoints[0].q
+                        arrival = later.support.holds[limb]
                         break
+                self.grasp_rung[limb].append(
+                    None if arrival is None or arrival.ground else arrival.rung)
                 begin = clock
                 last = segment.waypoints[-1]
                 hold(last.q, last.t, settings.finger_time)
@@ -170,8 +179,12 @@ class Timeline:
 
     def grasp(self, hand: str, t: float) -> np.ndarray:
         """The plan configuration whose finger values ``hand`` closes around at ``t``."""
-        chosen = self.grasp_q[hand][0][1]
-        for begin, q in self.grasp_q[hand]:
+        return self.grasp_entry(hand, t)[1]
+
+    def grasp_entry(self, hand: str, t: float) -> tuple[int, np.ndarray, int | None]:
+        """(index, plan configuration, rung index or None) of ``hand``'s grasp at ``t``."""
+        chosen = 0
+        for index, (begin, _) in enumerate(self.grasp_q[hand]):
             if t >= begin - 1e-12:
-                chosen = q
-        return chosen
+                chosen = index
+        return chosen, self.grasp_q[hand][chosen][1], self.grasp_rung[hand][chosen]

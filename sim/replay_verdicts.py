@@ -37,6 +37,10 @@ class ReplaySettings:
             the plan's clock starts [s].
         finger_time: A hand's fingers open (before it leaves its hold) or close (after it
             arrives) while the arm holds still, this long [s].
+        grasp_gap: Holding fingers close by the paper's bisection, each finger joint until its
+            phalanges are this far from the rung at the plan's hand pose [m] (0: touching,
+            no preload; lp's model, each phalanx up to tau_f / L_f once loaded); None keeps
+            the plan's finger values (the IK closes to 1 mm).
         grasp_squeeze: Holding fingers are driven this far past the plan's grasp (the IK's
             finger bisection to contact) [rad]. 0 holds the grasp, pressing only when the
             hand is loaded (lp's model: each phalanx up to tau_f / L_f); a squeeze presses at
@@ -64,6 +68,7 @@ class ReplaySettings:
     physics: SimSettings = field(default_factory=SimSettings)
     settle_time: float = 0.2
     finger_time: float = 0.3
+    grasp_gap: float | None = 0.0
     grasp_squeeze: float = 0.0
     final_hold: float = 1.0
     joint_error_limit: float = 0.2
@@ -84,6 +89,12 @@ class ReplaySettings:
             ):
                 raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
                                                  "a finite number >= 0 [s or rad]")
+        if self.grasp_gap is not None and (
+            isinstance(self.grasp_gap, bool) or not isinstance(self.grasp_gap, (int, float))
+            or not (math.isfinite(self.grasp_gap) and 0 <= self.grasp_gap <= 0.02)
+        ):
+            raise ReplayInputError.for_field("ReplaySettings.grasp_gap", self.grasp_gap,
+                                             "None or a gap in [0, 0.02] [m]")
         if not isinstance(self.guarded_place, bool):
             raise ReplayInputError.for_field("ReplaySettings.guarded_place",
                                              self.guarded_place, "true or false")
@@ -102,6 +113,7 @@ class ReplaySettings:
             "physics": self.physics.to_dict(),
             "settle_time": self.settle_time,
             "finger_time": self.finger_time,
+            "grasp_gap": self.grasp_gap,
             "grasp_squeeze": self.grasp_squeeze,
             "final_hold": self.final_hold,
             "joint_error_limit": self.joint_error_limit,
@@ -124,6 +136,8 @@ class ReplaySettings:
              "contacts settle after release before the plan's clock starts"),
             ("finger_time", f"{self.finger_time:g} s",
              "fingers open or close while the arm holds still"),
+            ("grasp_gap", "plan's" if self.grasp_gap is None else f"{self.grasp_gap * 1e3:g} mm",
+             "fingers bisected to this gap from the rung (the paper's closing)"),
             ("grasp_squeeze", f"{self.grasp_squeeze:g} rad",
              "holding fingers driven past the plan's grasp (0: hold it; lp's model)"),
             ("final_hold", f"{self.final_hold:g} s", "the final stance must hold this long"),
