@@ -57,7 +57,7 @@ class Measurements:
         com: Centre of mass, shape (3,) [m].
         contacts: Contacts extracted at ``q`` (empty if extraction failed).
         effector_limits: Effector -> cap on its total normal force [N], for the effectors
-            that touch (``scene.force_limits.contact_limits``).
+            that touch (``scene.contact_limits``).
         verdict: ``lp`` verdict at ``com`` (None without contacts).
         contact_problem: Why extraction failed ("" when it did not).
         posture: Table III measures.
@@ -187,7 +187,7 @@ def measure(
         contacts = tuple(scene.contacts(q, stance))
         # the caps of the effectors that touch: a palm off its rung while its fingers still
         # hook it has no contact to cap
-        limits = scene.force_limits.contact_limits(contacts)
+        limits = scene.contact_limits(contacts)
         verdict = evaluate(contacts, com, mass, method="lp", effector_limits=limits,
                            gravity=SCENE_GRAVITY)
     except ContactExtractionError as error:

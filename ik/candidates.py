@@ -9,6 +9,7 @@ import numpy as np
 
 from ik.errors import IKInputError
 from ik.options import IKOptions, ScoreWeights
+from stability.validation import real
 
 
 @dataclass(frozen=True)
@@ -35,11 +36,10 @@ class CandidateSpec:
     hand_offset: float = 0.0
 
     def __post_init__(self) -> None:
-        values = (self.torso_distance, self.grasp_height, self.crouch, self.wrist_twist,
-                  self.hand_offset)
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
-            raise IKInputError(f"CandidateSpec {self.index}: every value must be finite, got "
-                               f"{values}")
+        for name in ("torso_distance", "grasp_height", "crouch", "wrist_twist", "hand_offset"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise IKInputError.for_field(f"CandidateSpec.{name}", value, "a finite number")
         if not 0.0 <= self.crouch <= 1.0:
             raise IKInputError.for_field("CandidateSpec.crouch", self.crouch,
                                          "a fraction in [0, 1]")
@@ -92,11 +92,9 @@ class ScoreTerms:
     success: bool
 
     def __post_init__(self) -> None:
-        if math.isnan(self.strength_ratio) or not math.isfinite(self.clearance) \
-                or not math.isfinite(self.joint_limit_margin):
-            raise IKInputError(f"ScoreTerms: numbers must be finite (ratio may be inf), got "
-                               f"{self.strength_ratio}, {self.clearance}, "
-                               f"{self.joint_limit_margin}")
+        real("ScoreTerms.strength_ratio", self.strength_ratio, allow_inf=True, error=IKInputError)
+        real("ScoreTerms.clearance", self.clearance, error=IKInputError)
+        real("ScoreTerms.joint_limit_margin", self.joint_limit_margin, error=IKInputError)
 
 
 def score(terms: ScoreTerms, weights: ScoreWeights | None = None) -> float:

@@ -335,8 +335,7 @@ class IKOptions:
                            ("weights", TaskWeights), ("seed", SeedOptions),
                            ("candidates", CandidatePattern), ("score", ScoreWeights)):
             value = getattr(self, name)
-            if not isinstance(value, kind):
-                raise IKInputError(f"IKOptions.{name} must be a {kind.__name__}, got {value!r}")
+            _check(isinstance(value, kind), f"IKOptions.{name}", value, f"an ik.{kind.__name__}")
         _positive("IKOptions", self, (
             "hand_spacing", "ground_foot_distance", "dt", "collision_weight",
             "clearance_probe", "near_collision_factor", "position_tolerance",

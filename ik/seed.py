@@ -57,11 +57,12 @@ def check_seed_posture(scene: Scene) -> SeedPosture:
         tables[f"seed.{hand}.free"] = arm.free
     names = set(robot.joint_names)
     for key, pairs in tables.items():
-        for joint, _ in pairs:
+        for joint, value in pairs:
             if joint not in names:
-                raise IKInputError(
-                    f"{robot.description.source}: {key} names joint {joint!r}, which the robot "
-                    f"does not have; its joints: {', '.join(robot.joint_names)}"
+                raise IKInputError.for_field(
+                    f"{key}.{joint}", value,
+                    f"a key naming a joint the robot has: {', '.join(robot.joint_names)}",
+                    source=str(robot.description.source),
                 )
     return posture
 
@@ -120,9 +121,9 @@ def warm_start(scene: Scene, seed_q, fingers: Mapping[str, float]) -> np.ndarray
     q = scene.robot.check_configuration(seed_q).copy()
     norm = float(np.linalg.norm(q[3:7]))
     if not abs(norm - 1.0) <= _UNIT_NORM_TOLERANCE:
-        raise IKInputError(
-            f"seed_q[3:7] = {q[3:7].tolist()}: expected a unit quaternion (x, y, z, w), norm "
-            f"{norm:.6g}"
+        raise IKInputError.for_field(
+            "seed_q[3:7]", q[3:7].tolist(),
+            f"a unit quaternion (x, y, z, w), not of norm {norm:.6g}",
         )
     for joint, angle in fingers.items():
         q[scene.robot.joint_q_index(joint)] = angle

@@ -33,11 +33,12 @@ class LimbError:
     orientation: float
 
     def __post_init__(self) -> None:
-        if not (self.position >= 0.0 and self.orientation >= 0.0):
-            raise IKInputError(
-                f"LimbError for {self.limb}: position and orientation errors must be >= 0, "
-                f"got {self.position}, {self.orientation}"
-            )
+        if not self.position >= 0.0:
+            raise IKInputError.for_field(f"LimbError.position ({self.limb})", self.position,
+                                         "a distance >= 0 [m]")
+        if not self.orientation >= 0.0:
+            raise IKInputError.for_field(f"LimbError.orientation ({self.limb})",
+                                         self.orientation, "an angle >= 0 [rad]")
 
     def to_dict(self) -> dict:
         return {"limb": self.limb, "hold": self.hold, "position": self.position,
@@ -136,26 +137,25 @@ class StanceSolution:
 
     def __post_init__(self) -> None:
         if self.failure is not None and self.failure not in FAILURES:
-            raise IKInputError(
-                f"StanceSolution.failure = {self.failure!r}: expected None or one of "
-                f"{', '.join(FAILURES)}"
-            )
+            raise IKInputError.for_field("StanceSolution.failure", self.failure,
+                                         f"None or one of {', '.join(FAILURES)}")
         if self.success != (self.failure is None):
-            raise IKInputError(
-                f"StanceSolution.success = {self.success} contradicts failure = {self.failure!r}"
-            )
+            raise IKInputError.for_field("StanceSolution.success", self.success,
+                                         f"{self.failure is None} for failure = {self.failure!r}")
         if not self.success and not self.reason:
-            raise IKInputError("a failed StanceSolution needs a reason")
+            raise IKInputError.for_field("StanceSolution.reason", self.reason,
+                                         "a reason for a failed solution")
         if self.diagnosis is not None and self.diagnosis.kind != self.failure:
-            raise IKInputError(
-                f"StanceSolution.diagnosis is a {self.diagnosis.kind!r} failure, failure = "
-                f"{self.failure!r}"
+            raise IKInputError.for_field(
+                "StanceSolution.diagnosis", self.diagnosis,
+                f"a {self.failure!r} failure (as StanceSolution.failure), not a "
+                f"{self.diagnosis.kind!r} one",
             )
         q = np.array(self.q, dtype=float)
-        if q.shape != (7 + len(self.joint_names),):
-            raise IKInputError(
-                f"StanceSolution.q has shape {q.shape}, expected ({7 + len(self.joint_names)},)"
-            )
+        size = 7 + len(self.joint_names)
+        if q.shape != (size,):
+            raise IKInputError.for_field("StanceSolution.q", q.tolist(),
+                                         f"an array of shape ({size},), not of shape {q.shape}")
         q.setflags(write=False)
         object.__setattr__(self, "q", q)
         com = np.array(self.com, dtype=float)

@@ -62,7 +62,7 @@ class StanceSolver:
         self.scene = scene
         self.options = IKOptions() if options is None else options
         if not isinstance(self.options, IKOptions):
-            raise IKInputError(f"options must be an IKOptions, got {self.options!r}")
+            raise IKInputError.for_field("options", self.options, "an ik.IKOptions or None")
         scene.frame_id(self.options.torso_frame)  # raises UnknownFrameError
         self.seed_posture = check_seed_posture(scene)
         self.placo = PlacoRobot(scene)
@@ -114,7 +114,7 @@ class StanceSolver:
             except ContactExtractionError as error:
                 logger.info("no CoM target: %s", error)
                 return None
-            limits = self.scene.force_limits.contact_limits(contacts)
+            limits = self.scene.contact_limits(contacts)
             region = com_region(contacts, self.scene.robot.mass, effector_limits=limits,
                                 gravity=SCENE_GRAVITY, tolerance=self.options.region_tolerance)
             if region.empty:
@@ -156,15 +156,16 @@ class StanceSolver:
         options = self.options
         self.scene.check_stance(stance)
         if not stance.items():
-            raise IKInputError(f"stance {stance!s}: no limb holds anything")
+            raise IKInputError.for_field("stance", str(stance),
+                                         "a stance with at least one limb on a hold")
         if balance is not None and not isinstance(balance, CoMRegion):
-            raise IKInputError(f"balance = {balance!r}: expected a stability.CoMRegion or None")
+            raise IKInputError.for_field("balance", balance, "a stability.CoMRegion or None")
         if on_step is not None and not callable(on_step):
-            raise IKInputError(f"on_step = {on_step!r}: expected a callable taking an IKStep")
+            raise IKInputError.for_field("on_step", on_step, "a callable taking an IKStep")
         if spec is None:
             spec = default_candidates(1, options)[0]
         elif not isinstance(spec, CandidateSpec):
-            raise IKInputError(f"spec = {spec!r}: expected an ik.CandidateSpec or None")
+            raise IKInputError.for_field("spec", spec, "an ik.CandidateSpec or None")
         if seed_q is not None:
             seed_q = self.scene.robot.check_configuration(seed_q)
         targets = self.builder.build(stance, spec, seed_q)

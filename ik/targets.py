@@ -114,9 +114,10 @@ def lateral(limb: str, hold: OnRung, options: IKOptions, hand_offset: float = 0.
 
 def rung_point(rung: Rung, along: float, frame: LadderFrame, limb: str) -> np.ndarray:
     if abs(along) > rung.half_length:
-        raise IKInputError(
-            f"{limb} on {rung.name}: its pad centre would be {along:+.3f} m from the rung "
-            f"centre, outside the rails (|along| <= {rung.half_length} m); give a smaller @ALONG"
+        raise IKInputError.for_field(
+            f"{limb} pad on {rung.name}", round(along, 6),
+            f"a position within +-{rung.half_length} m of the rung centre (beyond it the pad "
+            "centre is outside the rails); give a smaller @ALONG",
         )
     # rung.axis may point either way along the ladder's axis; use the ladder's
     sign = 1.0 if np.dot(rung.axis, frame.axis) > 0 else -1.0
@@ -192,10 +193,11 @@ def grasp_angle(
     c2 = samples[1] - c0
     amplitude = math.hypot(c1, c2)
     if amplitude < _DEGENERATE or abs(height - c0) > amplitude * (1.0 + _ROUNDING):
-        raise IKInputError(
-            f"grasp height {height} m: this hand's frame reaches {c0 - amplitude:.4f} to "
+        raise IKInputError.for_field(
+            "grasp height", height,
+            f"a height [m] this hand's frame reaches, {c0 - amplitude:.4f} to "
             f"{c0 + amplitude:.4f} m above the rung axis with palm_line = {palm_line} m; "
-            "choose StanceBounds.grasp_height inside that range"
+            "choose StanceBounds.grasp_height inside that range",
         )
     phase = math.atan2(c2, c1)
     offset = math.acos(min(1.0, max(-1.0, (height - c0) / amplitude)))
@@ -240,12 +242,12 @@ def grasp_window(
     low = max(bound_low + margin, reach_low)
     high = min(bound_high - margin, top)
     if low > high:
-        raise IKInputError(
-            f"{rung.name} ({2e3 * rung.radius:.1f} mm diameter): this hand's frame reaches "
-            f"{reach_low:.4f} to {top:.4f} m above the rung axis with palm_line = "
-            f"{palm_line} m and grasp_min_tilt = {min_tilt} rad, outside "
-            f"StanceBounds.grasp_height = {bounds.grasp_height} m (kept {margin} m inside); "
-            "widen the bounds or move palm_line toward the fingertips"
+        raise IKInputError.for_field(
+            "StanceBounds.grasp_height", bounds.grasp_height,
+            f"a range [m] (kept {margin} m inside) that meets {reach_low:.4f} to {top:.4f} m "
+            f"above the axis of {rung.name} ({2e3 * rung.radius:.1f} mm diameter), where this "
+            f"hand's frame reaches with palm_line = {palm_line} m and grasp_min_tilt = "
+            f"{min_tilt} rad; widen the bounds or move palm_line toward the fingertips",
         )
     return low, high
 
@@ -377,8 +379,8 @@ class TargetBuilder:
         kept: list[str] = []
         for limb, hold in stance.items():
             if is_hand(limb) and not isinstance(hold, OnRung):
-                raise IKInputError(
-                    f"stance {stance}: {limb} = {hold}: hands can only hold rungs"
+                raise IKInputError.for_field(
+                    limb, str(hold), f"a rung in stance {stance} (hands can only hold rungs)"
                 )
             if seed_q is not None and options.keep_seeded_holds:
                 current = scene.frame_pose(seed_q, scene.robot.limbs[limb].pad_frame)

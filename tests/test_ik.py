@@ -275,5 +275,23 @@ def test_seeded_from_a_solution_it_stays_there(caged_scene, solver, four_point):
     # at its target), but it stays near: CoM within 3 cm, every joint within 0.2 rad.
     assert np.linalg.norm(again.com - best.com) < 0.03
     assert np.max(np.abs(again.q[7:] - best.q[7:])) < 0.2
-    with pytest.raises(ConfigurationError, match=r"configuration must have shape \(46,\)"):
+    short = r"configuration = .*: expected an array of shape \(46,\)"
+    with pytest.raises(ConfigurationError, match=short):
         solver.solve(best.stance, seed_q=best.q[:10])
+
+
+def test_a_solutions_limits_are_the_scenes_contact_limits(caged_scene, four_point):
+    """The IK caps the effectors that touch with ``Scene.contact_limits``; it gives what the
+    force limits give for the same contacts, and from a hand's fingers alone only their cap
+    (no palm cap without a palm contact)."""
+    solution = four_point[0]
+    contacts = solution.contacts
+    expected = caged_scene.force_limits.contact_limits(contacts)
+    assert solution.effector_limits == expected == caged_scene.contact_limits(contacts)
+    touching = {contact.effector for contact in contacts}
+    assert set(expected) == touching
+    fingers = [c for c in contacts if Effector.parse(c.effector).part is Part.FINGERS]
+    assert fingers, "the four-point stance hooks its fingers on the rungs"
+    only = caged_scene.contact_limits(fingers)
+    assert set(only) == {c.effector for c in fingers}
+    assert only == {name: expected[name] for name in only}

@@ -118,6 +118,6 @@ def test_bad_seed_tables_name_the_key(tmp_path, text, message):
 def test_a_seed_joint_the_robot_lacks_is_named(tmp_path):
     path = _robot_file(tmp_path, "[seed]\njoints = { left_kneee = 1.0 }\n")
     scene = Scene.load("ladder_caged", overrides=[f"robot.file={path}"])
-    with pytest.raises(IKInputError, match=r"robot\.toml: seed\.joints names joint "
-                                           r"'left_kneee', which the robot does not have"):
+    with pytest.raises(IKInputError, match=r"robot\.toml: seed\.joints\.left_kneee = 1\.0: "
+                                           r"expected a key naming a joint the robot has"):
         StanceSolver(scene)

@@ -78,10 +78,14 @@ def test_grasp_targets_follow_the_rung(diameter, incline):
 
 def test_grasp_window_names_the_rung_when_empty(caged_scene, solver):
     rung = caged_scene.rung(6)
-    with pytest.raises(IKInputError, match=r"rung_6 \(40\.0 mm diameter\): this hand's frame "
-                                           r"reaches .* outside StanceBounds\.grasp_height"):
+    with pytest.raises(IKInputError, match=r"StanceBounds\.grasp_height = \(0\.12, 0\.13\): "
+                                           r"expected a range .* above the axis of rung_6 "
+                                           r"\(40\.0 mm diameter\), where this hand's frame "
+                                           r"reaches") as info:
         grasp_window(rung, solver.frame, solver.T_pad_hand["left_hand"], 0.035,
                      StanceBounds(grasp_height=(0.12, 0.13)), 0.002)
+    assert info.value.field == "StanceBounds.grasp_height"
+    assert info.value.value == (0.12, 0.13)
 
 
 def test_pad_on_hold_accepts_a_solved_pose_and_rejects_moved_pads(caged_scene, solver):
