@@ -45,16 +45,10 @@ class EffectorError(StanceError):
     """An effector name or part that does not exist.
 
     Attributes:
-        field: What was being read (``"effector"``).
+        field: What was being read (``"effector"`` for a name, ``"Effector.limb"``, ...).
         value: The offending value.
         expected: What would have been accepted.
     """
-
-    def __init__(self, message: str, *, value, expected: str) -> None:
-        super().__init__(message)
-        self.field = "effector"
-        self.value = value
-        self.expected = expected
 
 
 class Part(enum.Enum):
@@ -89,35 +83,29 @@ class Effector:
 
     def __post_init__(self) -> None:
         if not isinstance(self.part, Part):
-            raise EffectorError(
-                f"effector part = {self.part!r}: expected one of "
-                f"{', '.join(p.name for p in Part)}",
-                value=self.part, expected="a scenes.Part",
+            raise EffectorError.for_field(
+                "Effector.part", self.part,
+                f"a scenes.Part: one of {', '.join(p.name for p in Part)}",
             )
         if self.part is Part.BODY:
-            if self.limb is not None or not isinstance(self.link, str) or not self.link:
-                raise EffectorError(
-                    f"body effector (limb={self.limb!r}, link={self.link!r}): expected no limb "
-                    "and a link name",
-                    value=(self.limb, self.link), expected="Effector(None, Part.BODY, link)",
-                )
+            if self.limb is not None:
+                raise EffectorError.for_field("Effector.limb", self.limb,
+                                              "None for a BODY effector")
+            if not isinstance(self.link, str) or not self.link:
+                raise EffectorError.for_field("Effector.link", self.link,
+                                              "a link name for a BODY effector")
             return
         if self.link is not None:
-            raise EffectorError(
-                f"effector {self.limb}/{self.part.name}: link = {self.link!r}: expected None "
-                "(only BODY effectors name a link)",
-                value=self.link, expected="None",
-            )
+            raise EffectorError.for_field("Effector.link", self.link,
+                                          "None (only BODY effectors name a link)")
         limbs = HANDS if self.part in (Part.PALM, Part.FINGERS) else FEET
         if self.limb not in limbs:
             if self.part is Part.FINGERS and self.limb in FEET:
-                message = f"effector {self.limb}{FINGERS_SUFFIX}: {self.limb} has no fingers"
+                why = f"{self.limb} has no fingers"
             else:
-                message = (
-                    f"effector part {self.part.name} of limb {self.limb!r}: expected one of "
-                    f"{', '.join(limbs)}"
-                )
-            raise EffectorError(message, value=self.limb, expected=", ".join(limbs))
+                why = f"the limbs with a {self.part.name} part"
+            raise EffectorError.for_field("Effector.limb", self.limb,
+                                          f"one of {', '.join(limbs)} ({why})")
 
     @classmethod
     def of_limb(cls, limb: str) -> Effector:
@@ -126,10 +114,7 @@ class Effector:
             return cls(limb, Part.PALM)
         if limb in FEET:
             return cls(limb, Part.SOLE)
-        raise EffectorError(
-            f"unknown limb {limb!r}; valid limbs: {', '.join(LIMBS)}",
-            value=limb, expected=", ".join(LIMBS),
-        )
+        raise EffectorError.for_field("limb", limb, f"one of {', '.join(LIMBS)}")
 
     @classmethod
     def fingers(cls, hand: str) -> Effector:
@@ -152,36 +137,26 @@ class Effector:
                 ``body:<link>``.
         """
         if not isinstance(name, str):
-            raise EffectorError(
-                f"effector name {name!r}: expected a string, {_VALID_NAMES}",
-                value=name, expected=_VALID_NAMES,
-            )
+            raise EffectorError.for_field("effector", name, f"a string naming {_VALID_NAMES}")
         if name.startswith(BODY_PREFIX):
             link = name[len(BODY_PREFIX):]
             if not link:
-                raise EffectorError(
-                    f"effector {name!r}: expected {BODY_PREFIX}<link> with a link name",
-                    value=name, expected=_VALID_NAMES,
-                )
+                raise EffectorError.for_field("effector", name,
+                                              f"{BODY_PREFIX}<link> with a link name")
             return cls.body(link)
         if name.endswith(FINGERS_SUFFIX):
             limb = name.removesuffix(FINGERS_SUFFIX)
             if limb in HANDS:
                 return cls(limb, Part.FINGERS)
             if limb in FEET:
-                raise EffectorError(
-                    f"effector {name}: {limb} has no fingers (effectors: {_VALID_NAMES})",
-                    value=name, expected=_VALID_NAMES,
-                )
+                raise EffectorError.for_field("effector", name,
+                                              f"{_VALID_NAMES} ({limb} has no fingers)")
         elif name in LIMBS:
             return cls.of_limb(name)
         else:
             limb = name
-        raise EffectorError(
-            f"unknown limb {limb!r} in effector {name!r}; valid limbs: {', '.join(LIMBS)} "
-            f"(effectors: {_VALID_NAMES})",
-            value=name, expected=_VALID_NAMES,
-        )
+        raise EffectorError.for_field("effector", name,
+                                      f"{_VALID_NAMES} (no limb is named {limb!r})")
 
     @property
     def name(self) -> str:

@@ -197,21 +197,18 @@ class Robot:
     def _check_link(self, name: str, where: str) -> str:
         if name not in self.link_names:
             close = difflib.get_close_matches(name, self.link_names, n=5)
-            hint = f"; close names: {', '.join(close)}" if close else ""
-            raise RobotFileError(
-                f"{self.description.source}: {where} names link {name!r}, which the URDF lacks"
-                f"{hint}"
-            )
+            hint = f" (close names: {', '.join(close)})" if close else ""
+            raise RobotFileError.for_field(where, name, f"a link of the URDF{hint}",
+                                           source=str(self.description.source))
         return name
 
     def _resolve_limb(self, name: str) -> Limb:
         config = self.description.limb(name)
         where = f"limbs.{name}"
         if not self.model.existFrame(config.pad_frame):
-            raise RobotFileError(
-                f"{self.description.source}: {where}.pad_frame = {config.pad_frame!r}: "
-                "expected a frame of the URDF"
-            )
+            raise RobotFileError.for_field(f"{where}.pad_frame", config.pad_frame,
+                                           "a frame of the URDF",
+                                           source=str(self.description.source))
         links = tuple(
             self._check_link(link, f"{where}.contact_links") for link in config.contact_links
         )
@@ -220,9 +217,9 @@ class Robot:
             children = []
             for joint in finger:
                 if joint not in self.joint_names:
-                    raise RobotFileError(
-                        f"{self.description.source}: {where}.fingers names joint {joint!r}, "
-                        "which the URDF lacks (or is fixed)"
+                    raise RobotFileError.for_field(
+                        f"{where}.fingers", joint, "names of movable joints of the URDF",
+                        source=str(self.description.source),
                     )
                 joint_id = self.model.getJointId(joint)
                 children.append(self._joint_link(joint_id))

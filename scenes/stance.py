@@ -64,7 +64,7 @@ class Stance:
 
     def hold_of(self, limb: str) -> Hold | None:
         if limb not in LIMBS:
-            raise StanceError(f"unknown limb {limb!r}; valid limbs: {', '.join(LIMBS)}")
+            raise StanceError.for_field("limb", limb, f"one of {', '.join(LIMBS)}")
         return getattr(self, limb)
 
     def with_hold(self, limb: str, hold: Hold | None) -> Stance:

@@ -272,7 +272,7 @@ def test_point_and_limb_force_limits(caged_scene):
     assert caged_scene.effector_force_limit("left_foot") == pytest.approx(2 * weight)
     assert caged_scene.limb_effectors("left_hand") == ("left_hand", "left_hand_fingers")
     assert caged_scene.limb_effectors("left_foot") == ("left_foot",)
-    with pytest.raises(StanceError, match="unknown limb 'left_paw'"):
+    with pytest.raises(StanceError, match="no limb is named 'left_paw'"):
         caged_scene.effector_force_limit("left_paw")
     with pytest.raises(StanceError, match="left_foot has no fingers"):
         caged_scene.effector_force_limit("left_foot_fingers")

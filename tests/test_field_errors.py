@@ -12,7 +12,7 @@ import pytest
 from ik import CandidateSpec, IKOptions, StanceSolver, default_candidates
 from ik.candidates import ScoreTerms
 from ik.solution import LimbError
-from scenes import OnRung, Shape, Stance
+from scenes import Effector, OnRung, Shape, Stance
 from scenes.holds import Rung
 from scenes.humanoid import HumanoidParameters
 from stability import Contact, ConvexPolygon, InputError, Verdict, com_region, evaluate
@@ -67,6 +67,10 @@ CASES = [
      "a finite number", None),
     ("Stance.left_hand", lambda f: Stance(left_hand=3),
      "Stance.left_hand", 3, "an OnRung, an OnGround or None", None),
+    ("Stance.hold_of", lambda f: Stance().hold_of("tail"),
+     "limb", "tail", "one of left_hand, right_hand, left_foot, right_foot", None),
+    ("Effector.parse", lambda f: Effector.parse("left_foot_fingers"),
+     "effector", "left_foot_fingers", "a limb (left_hand", None),
     ("Rung.mu", lambda f: Rung(1, "rung_1", [0, 0, 0], [0, 1, 0], 0.02, 0.2, -0.1),
      "rung_1.mu", -0.1, "a number >= 0", None),
     ("HumanoidParameters.pad_mass", lambda f: HumanoidParameters(pad_mass=5.0),

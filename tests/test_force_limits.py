@@ -185,13 +185,14 @@ def test_effector_names_round_trip(name, effector):
 @pytest.mark.parametrize(
     ("name", "message"),
     [
-        ("left_paw", r"unknown limb 'left_paw' in effector 'left_paw'; valid limbs: left_hand"),
-        ("left_paw_fingers", r"unknown limb 'left_paw' in effector 'left_paw_fingers'"),
-        ("left_foot_fingers", r"effector left_foot_fingers: left_foot has no fingers"),
-        ("LEFT_HAND", r"unknown limb 'LEFT_HAND'"),
-        ("", r"unknown limb ''"),
-        ("body:", r"expected body:<link> with a link name"),
-        (3, r"effector name 3: expected a string"),
+        ("left_paw", r"effector = 'left_paw': expected a limb \(left_hand, .*\(no limb is "
+                     r"named 'left_paw'\)"),
+        ("left_paw_fingers", r"effector = 'left_paw_fingers': .*\(no limb is named 'left_paw'\)"),
+        ("left_foot_fingers", r"effector = 'left_foot_fingers': .*\(left_foot has no fingers\)"),
+        ("LEFT_HAND", r"no limb is named 'LEFT_HAND'"),
+        ("", r"effector = '': .*no limb is named ''"),
+        ("body:", r"effector = 'body:': expected body:<link> with a link name"),
+        (3, r"effector = 3: expected a string naming a limb"),
     ],
 )
 def test_bad_effector_names(name, message):
@@ -203,18 +204,23 @@ def test_bad_effector_names(name, message):
 
 
 def test_bad_effectors():
-    with pytest.raises(EffectorError, match=r"part PALM of limb 'left_foot': expected one of "
-                                            r"left_hand, right_hand"):
+    with pytest.raises(EffectorError, match=r"Effector.limb = 'left_foot': expected one of "
+                                            r"left_hand, right_hand \(the limbs with a PALM"):
         Effector("left_foot", Part.PALM)
-    with pytest.raises(EffectorError, match=r"part SOLE of limb 'left_hand'"):
+    with pytest.raises(EffectorError, match=r"Effector.limb = 'left_hand': expected one of "
+                                            r"left_foot, right_foot"):
         Effector("left_hand", Part.SOLE)
-    with pytest.raises(EffectorError, match=r"expected no limb and a link name"):
+    with pytest.raises(EffectorError, match=r"Effector.link = None: expected a link name"):
         Effector(None, Part.BODY)
-    with pytest.raises(EffectorError, match=r"only BODY effectors name a link"):
+    with pytest.raises(EffectorError, match=r"Effector.limb = 'left_hand': expected None"):
+        Effector("left_hand", Part.BODY, "left_palm")
+    with pytest.raises(EffectorError, match=r"Effector.link = 'left_palm': expected None \(only "
+                                            r"BODY effectors name a link\)"):
         Effector("left_hand", Part.PALM, "left_palm")
-    with pytest.raises(EffectorError, match=r"effector part = 'palm': expected one of PALM"):
+    with pytest.raises(EffectorError, match=r"Effector.part = 'palm': expected a scenes.Part: "
+                                            r"one of PALM"):
         Effector("left_hand", "palm")
-    with pytest.raises(EffectorError, match="unknown limb 'tail'"):
+    with pytest.raises(EffectorError, match="limb = 'tail': expected one of left_hand"):
         Effector.of_limb("tail")
 
 

@@ -297,7 +297,7 @@ def test_user_urdf_loads_through_the_same_path(tmp_path, humanoid):
          "limbs.left_foot.pad_frame = 'left_heel'"),
         (lambda t: t.replace('contact_links = ["left_foot", "left_sole"]',
                              'contact_links = ["left_foot", "left_toe"]'),
-         "link 'left_toe'"),
+         r"limbs.left_foot.contact_links = 'left_toe': expected a link of the URDF"),
         (lambda t: t.replace("finger_torque = 1.5", "finger_torque = -1.5", 1),
          "limbs.left_hand.finger_torque = -1.5: expected a torque > 0"),
         (lambda t: t.replace("pad_size = [0.22, 0.11]", "pad_size = [0.22]", 1),
