@@ -28,7 +28,6 @@ from sim.replay import (
     replay,
 )
 from sim.replay_timeline import Timeline
-from sim.settings import SimSettings
 from stability import evaluate
 
 FEET = PlanStance({"left_foot": PlanHold(), "right_foot": PlanHold()})
@@ -275,15 +274,6 @@ def test_cli_missing_plan(tmp_path, capsys):
 
 #: The fixture's finger torque cut: a tenth of the robot file's 1.5 N m.
 CUT_TORQUE = 0.15
-#: How the wet-rung test engages the grip: fingers squeezed 0.5 rad past the grasp (pressing
-#: at their torque limit). With the default (the grasp held, 0) the fingers keep the IK's gap
-#: and carry nothing before the feet slide: nominal and cut torque then fail alike (right
-#: foot slipped at 0.34 s in both), so the torque could not be what the test measures.
-WET_SQUEEZE = 0.5
-#: Solver iterations for the wet-rung plan: at the default 100 the squeezed contacts creep
-#: near the friction limit (the plan slipped at 1.16 s at nominal torque, lp 0.46-0.50); at
-#: 400 the same plan completes (left hand 4.5 mm from its place at most).
-WET_ITERATIONS = 400
 
 
 @pytest.fixture(scope="module")
@@ -361,14 +351,13 @@ def test_cut_grip_that_lp_does_not_need_still_completes(foot_move):
 def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
     """On wet rungs the same move needs its grip: at a tenth of the finger torque lp gives
     the move a ratio above 1, and the replay fails inside that move, naming the limb; at the
-    nominal torque it completes."""
+    nominal torque it completes (measured: right foot slipped at 1.46 s with lp 4.12 at the
+    cut torque; completed with lp 0.50 at 1.5 N m)."""
     plan = wet_foot_move
-    settings = ReplaySettings(physics=SimSettings(solver_iterations=WET_ITERATIONS),
-                              grasp_squeeze=WET_SQUEEZE)
     grip = CUT_TORQUE / 1.5
     assert _independent_move_ratio(plan, 0, 1.0) < 1.0
     assert _independent_move_ratio(plan, 0, grip) > 1.0
-    cut = replay(None, plan, settings=settings, finger_torque=CUT_TORQUE)
+    cut = replay(None, plan, finger_torque=CUT_TORQUE)
     assert not cut.completed
     failure = cut.failure
     assert failure.move == 0
@@ -380,7 +369,7 @@ def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
     assert cut.moves[0].predicted_ratio_at_torque == pytest.approx(
         _independent_move_ratio(plan, 0, grip), rel=1e-6)
     assert f"move {failure.move}" in cut.reason
-    nominal = replay(None, plan, settings=settings)
+    nominal = replay(None, plan)
     assert nominal.completed, nominal.reason
 
 
