@@ -73,7 +73,7 @@ class MoveOptions:
     retreat_keeps_com: bool = False
     via_retreat: float = 0.15
     ik_candidates: int = 3
-    swing_attempts: int = 2
+    swing_attempts: int = 1
     balance_inside: float = 0.03
     shift_inside: float = 0.04
     motion: MotionOptions = field(default_factory=MotionOptions)

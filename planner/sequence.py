@@ -52,8 +52,8 @@ class ClimbOptions:
     """
 
     weight: float = 2.0
-    reach_min: float = 0.65
-    reach_max: float = 1.45
+    reach_min: float = 0.7
+    reach_max: float = 1.4
     max_evaluations: int = 80
     start_attempts: int = 2
     start_hand_height: float = 1.2
