@@ -409,3 +409,23 @@ def test_planned_move_replays_to_completion(planned_move):
     assert [v.predicted_ratio for v in result.segments] == pytest.approx(stored)
     assert [v.predicted_ratio_at_torque for v in result.segments] == pytest.approx(stored,
                                                                                    rel=1e-6)
+
+
+def test_simulation_track_moves_the_servo_targets(caged_scene):
+    """Simulation.track, the replay's control input, read back from the engine: a pinned
+    robot's elbow follows a new target, and a wrong shape is refused."""
+    from sim.physics import SimError, Simulation
+
+    q = caged_scene.standing_configuration()
+    with Simulation(caged_scene, q) as simulation:
+        names = simulation.servo_joints
+        assert set(names) == set(caged_scene.robot.joint_names)
+        targets = simulation.joint_positions().copy()
+        elbow = names.index("left_elbow")
+        targets[elbow] -= 0.3
+        simulation.track(targets)
+        simulation.step(400)
+        measured = simulation.joint_positions()
+        assert measured[elbow] == pytest.approx(targets[elbow], abs=0.01)
+        with pytest.raises(SimError, match="shape"):
+            simulation.track(targets[:-1])
