@@ -250,9 +250,8 @@ def load_robot_description(name_or_path: str | Path = "humanoid") -> RobotDescri
     if urdf.startswith(BUILTIN_URDF_PREFIX):
         generator = urdf[len(BUILTIN_URDF_PREFIX):]
         if generator != "humanoid":
-            raise RobotFileError(
-                f"{path}: robot.urdf = {urdf!r}: expected a URDF path or builtin:humanoid"
-            )
+            raise RobotFileError.for_field("robot.urdf", urdf,
+                                           "a URDF path or builtin:humanoid", source=str(path))
         from scenes.humanoid import humanoid_urdf
 
         text = humanoid_urdf()
@@ -261,7 +260,8 @@ def load_robot_description(name_or_path: str | Path = "humanoid") -> RobotDescri
         try:
             text = urdf_path.read_text()
         except OSError as error:
-            raise RobotFileError(
-                f"{path}: robot.urdf = {urdf!r}: cannot read {urdf_path}: {error.strerror}"
+            raise RobotFileError.for_field(
+                "robot.urdf", urdf, f"a readable URDF file ({urdf_path}: {error.strerror})",
+                source=str(path),
             ) from error
     return RobotDescription(config=config, urdf_text=text, source=path)

@@ -303,7 +303,9 @@ def test_user_urdf_loads_through_the_same_path(tmp_path, humanoid):
         (lambda t: t.replace("pad_size = [0.22, 0.11]", "pad_size = [0.22]", 1),
          "limbs.left_foot.pad_size = \\[0.22\\]: expected a list of 2 numbers"),
         (lambda t: t.replace('urdf = "builtin:humanoid"', 'urdf = "builtin:quadruped"'),
-         "builtin:quadruped"),
+         "robot.urdf = 'builtin:quadruped': expected a URDF path or builtin:humanoid"),
+        (lambda t: t.replace('urdf = "builtin:humanoid"', 'urdf = "missing.urdf"'),
+         r"robot.urdf = 'missing.urdf': expected a readable URDF file \(.*missing.urdf: No such "),
     ],
 )
 def test_robot_file_errors(tmp_path, edit, message):
