@@ -13,13 +13,13 @@ import math
 from dataclasses import dataclass
 
 from ik.errors import IKInputError
+from stability.validation import require
 
 
 def _check(condition: bool, name: str, value, expected: str) -> None:
     """Raise :class:`IKInputError` about field ``name`` (with ``.field``, ``.value`` and
-    ``.expected``) unless ``condition``."""
-    if not condition:
-        raise IKInputError.for_field(name, value, expected)
+    ``.expected``, worded by :func:`stability.validation.require`) unless ``condition``."""
+    require(condition, name, value, expected, error=IKInputError)
 
 
 def _finite(*values: float) -> bool:
