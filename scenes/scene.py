@@ -122,8 +122,9 @@ class Scene:
     def rung(self, index: int) -> Rung:
         """Rung ``index`` (1 = lowest)."""
         if not 1 <= index <= len(self.rungs):
-            valid = f"1..{len(self.rungs)}" if self.rungs else "none (this scene has no ladder)"
-            raise StanceError(f"rung {index} out of range; valid rungs: {valid}")
+            valid = (f"a rung number in 1..{len(self.rungs)}" if self.rungs
+                     else "no rung (this scene has no ladder)")
+            raise StanceError.for_field("rung", index, valid)
         return self.rungs[index - 1]
 
     def hold(self, hold: Hold) -> Rung | Ground:
@@ -140,7 +141,9 @@ class Scene:
                 )
             return rung
         if self.ground is None:
-            raise StanceError("this scene has no ground (ground.enabled = false)")
+            raise StanceError.for_field(
+                "hold", str(hold), "a rung (this scene has no ground: ground.enabled = false)"
+            )
         return self.ground
 
     def holds(self) -> dict[str, Rung | Ground]:
@@ -281,7 +284,10 @@ class Scene:
         parsed = Effector.parse(effector)
         cap = self._force_limits.effector_cap(parsed)
         if cap is None:
-            raise StanceError(f"effector {effector!r}: a body contact has no cap on its total")
+            raise StanceError.for_field(
+                "effector", effector, "a limb or a hand's fingers (a body contact has no cap on "
+                "its total)"
+            )
         return cap
 
     def limb_effectors(self, limb: str) -> tuple[str, ...]:

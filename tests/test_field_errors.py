@@ -81,6 +81,10 @@ CASES = [
      "finger scale", 0, "a number > 0 [-]", None),
     ("rung shift", lambda f: f("caged_scene").parse_stance("left_hand=6@0.7"),
      "rung 6 along", 0.7, "a shift along the rung within", None),
+    ("Scene.rung", lambda f: f("caged_scene").rung(13),
+     "rung", 13, "a rung number in 1..12", None),
+    ("Scene.hold", lambda f: f("flat_scene").hold(OnRung(1)),
+     "rung", 1, "no rung (this scene has no ladder)", None),
     ("collision margin", lambda f: f("caged_scene").prepared_checker().is_collision_free(
         f("caged_scene").standing_configuration(), margin=-0.1),
      "collision margin", -0.1, "a finite number >= 0 [m]", None),
