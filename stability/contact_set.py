@@ -84,15 +84,16 @@ class ContactSet:
         effectors = tuple(index_of)
         limits = _check_effector_limits(effector_limits, effectors, allow_unused_limits)
         # Contacts are validated on construction: stack them without copying per field.
-        positions = np.array([c.position for c in contacts])
+        n = len(contacts)
+        positions = np.concatenate([c.position for c in contacts]).reshape(n, 3)
         fields = {
             "positions": positions,
-            "normals": np.array([c.normal for c in contacts]),
+            "normals": np.concatenate([c.normal for c in contacts]).reshape(n, 3),
             "mu": np.array([c.mu for c in contacts]),
             "max_force": np.array([c.max_force for c in contacts]),
             "effector_index": np.array([index_of[c.effector] for c in contacts]),
             # positions.mean(axis=0), without its Python-level wrapper
-            "reference": np.add.reduce(positions, axis=0) / len(contacts),
+            "reference": np.add.reduce(positions, axis=0) / n,
         }
         for array in fields.values():
             array.setflags(write=False)

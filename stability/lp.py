@@ -128,17 +128,23 @@ _LEVER[3, 4], _LEVER[2, 5] = 1.0, -1.0  # x: (0, lz, -ly)
 _LEVER[3, 9], _LEVER[1, 11] = -1.0, 1.0  # y: (-lz, 0, lx)
 _LEVER[2, 15], _LEVER[1, 16] = 1.0, -1.0  # z: (ly, -lx, 0)
 _LEVER.setflags(write=False)
+#: No indices.
+_NONE = np.zeros(0, dtype=int)
+_NONE.setflags(write=False)
 
 
 @lru_cache(maxsize=64)
-def _layout(n: int, r: int) -> tuple[np.ndarray, np.ndarray]:
-    """``owner`` (n r,): the contact of each edge, and ``membership`` (n, n r): 1 where edge
-    ``k`` belongs to contact ``i``; read-only, for ``n`` contacts of ``r`` edges each."""
+def _layout(n: int, r: int) -> tuple[np.ndarray, ...]:
+    """Index arrays of ``n`` contacts of ``r`` edges each, read-only: ``owner`` (n r,), the
+    contact of each edge; ``edges`` (n r,), ``0 .. n r - 1``; ``membership`` (n, n r), 1 where
+    edge ``k`` belongs to contact ``i``; ``contacts`` (n,), ``0 .. n - 1``; and ``6 + owner``,
+    the dual's column of each edge's contact cap."""
     owner = np.repeat(np.arange(n), r)
     membership = np.repeat(np.eye(n), r, axis=1)
-    owner.setflags(write=False)
-    membership.setflags(write=False)
-    return owner, membership
+    arrays = (owner, np.arange(n * r), membership, np.arange(n), 6 + owner)
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays
 
 
 @lru_cache(maxsize=64)
@@ -238,7 +244,8 @@ class ForceLimitedProblem:
         cs = contact_set
         n, r = len(cs), cs.edges
         lever = cs.positions - cs.reference
-        self._length_scale = max(float((lever * lever).sum(axis=1).max()) ** 0.5, 1e-2)
+        squares = np.add.reduce(lever * lever, axis=1)
+        self._length_scale = max(math.sqrt(float(np.maximum.reduce(squares))), 1e-2)
         # Edge j of contact i is circle_j @ frame_i; its column of the Newton-Euler rows is
         # (e, l x e / L) = circle_j @ frame_i @ [I | S(l_i)^T / L], built for all at once.
         homogeneous = np.empty((n, 4))
@@ -246,8 +253,10 @@ class ForceLimitedProblem:
         np.multiply(lever, 1.0 / self._length_scale, out=homogeneous[:, 1:])
         wrench_rows = scaled_frames(cs.normals, cs.mu) @ (homogeneous @ _LEVER).reshape(n, 3, 6)
         columns = edge_circle(r) @ wrench_rows  # (n, r, 6)
-        owner, membership = _layout(n, r)
-        if cs.mu.all():
+        owner, edges, membership, self._contacts, cover_columns = _layout(n, r)
+        #: Every contact has r edges (none is frictionless): a contiguous block of r each.
+        self._uniform = bool(np.logical_and.reduce(cs.mu > 0.0))
+        if self._uniform:
             columns = columns.reshape(n * r, 6)
         else:  # a frictionless contact has one edge, its normal
             keep = np.ones((n, r), dtype=bool)
@@ -255,16 +264,16 @@ class ForceLimitedProblem:
             keep = keep.ravel()
             columns = columns.reshape(n * r, 6)[keep]
             owner = owner[keep]
+            edges = np.arange(len(owner))
+            cover_columns = 6 + owner
             membership = membership[:, keep]
         self._owner = owner
-        self._n_edges = m = len(owner)
+        self._edges = edges
+        self._cover_columns = cover_columns  # column 6 + i of contact i's cap, per edge
+        self._n_edges = len(owner)
         self._columns = columns  # (m, 6): the dual's rows G_k (edge, moment / spread)
         self._G = columns.T  # (6, m) Newton-Euler over edge weights
-        #: Every contact has r edges: its edges are a contiguous block of r.
-        self._uniform = m == n * r
         self._membership = membership  # (n, m)
-        #: Contact forces over edge weights, per load: forces.ravel() = P (directions @ u).
-        self._directions = (membership[:, None, :] * columns[:, :3].T[None]).reshape(3 * n, m)
         limits = cs.effector_limits
         self._effector_caps = np.array(list(limits.values()), dtype=float)
         self._per_effector = None  # (e, n) membership of the capped effectors' contacts
@@ -305,13 +314,15 @@ class ForceLimitedProblem:
         owner = self._owner
         # Caps the solver sees: (P / cap) * (edge sums) <= s, for caps below UNBOUNDED_CAP
         # loads, as dual rows G_k . y - sum_caps coef z_cap <= 0 (one z per kept cap).
+        caps = cs.max_force.tolist()
         if self.capped:
             contact_coef = load / cs.max_force
+            all_kept = load / max(caps) >= 1.0 / UNBOUNDED_CAP
         else:  # the cone ignores the caps: bound each contact by the load instead
             contact_coef = np.ones(n)
-        all_kept = float(contact_coef.min()) >= 1.0 / UNBOUNDED_CAP
+            all_kept = True
         if all_kept:
-            self._kept_contacts = np.arange(n)
+            self._kept_contacts = self._contacts
         else:
             self._kept_contacts = np.flatnonzero(contact_coef >= 1.0 / UNBOUNDED_CAP)
         kc = len(self._kept_contacts)
@@ -321,13 +332,13 @@ class ForceLimitedProblem:
             effector_coef = [load / cap for cap in self._effector_caps.tolist()]
             kept_effectors = [e for e, coef in enumerate(effector_coef)
                               if coef >= 1.0 / UNBOUNDED_CAP]
-        self._kept_effectors = np.array(kept_effectors, dtype=int)
+        self._kept_effectors = np.array(kept_effectors, dtype=int) if kept_effectors else _NONE
         k = kc + len(kept_effectors)
         n_dual = 6 + k
         A = np.zeros((m + (1 if k else 0), n_dual))
         A[:m, :6] = self._columns
         if all_kept:  # column 6 + i for contact i
-            A[np.arange(m), 6 + owner] = -contact_coef[owner]
+            A[self._edges, self._cover_columns] = np.negative(contact_coef)[owner]
         elif kc:
             column_of = np.full(n, -1)
             column_of[self._kept_contacts] = np.arange(kc)
@@ -345,21 +356,31 @@ class ForceLimitedProblem:
         # The loose repair of the lower bound (every kept cap's multiplier raised by the
         # largest row violation over its coefficient) needs every edge covered by its own
         # contact's cap; then the raise costs sum(1 / coef) in total.
-        self._repair_weight = float((1.0 / contact_coef).sum()) if all_kept else None
+        if not all_kept:
+            self._repair_weight = None
+        elif self.capped:
+            self._repair_weight = sum(caps) / load  # sum of cap / load
+        else:
+            self._repair_weight = float(n)
         # One product of ``_checks`` with the edge weights gives the Newton-Euler rows, every
         # real cap's share (kept or not) and the contact forces [N].
         n_caps = n + len(self._effector_caps)
-        checks = np.empty((6 + n_caps + 3 * n, m))
+        checks = np.zeros((6 + n_caps + 3 * n, m))
         checks[:6] = self._G
-        if self.capped:
-            shares = load / cs.max_force
-        else:
-            shares = contact_coef
+        shares = contact_coef if self.capped else load / cs.max_force
         np.multiply(self._membership, shares[:, None], out=checks[6 : 6 + n])
         if len(self._effector_caps):
             np.multiply(self._effector_membership, (load / self._effector_caps)[:, None],
                         out=checks[6 + n : 6 + n_caps])
-        np.multiply(self._directions, load, out=checks[6 + n_caps :])
+        directions = self._columns[:, :3] * load  # (m, 3) edge forces at unit weight [N]
+        if self._uniform:  # block i of the force rows: contact i's r edge forces
+            r = m // n
+            blocks = checks[6 + n_caps :].reshape(n, 3, n, r)
+            blocks[self._contacts, :, self._contacts, :] = (
+                directions.reshape(n, r, 3).transpose(0, 2, 1))
+        else:
+            checks[6 + n_caps :] = (
+                self._membership[:, None, :] * directions.T[None]).reshape(3 * n, m)
         self._checks = checks
         self._n_caps = n_caps
         self._cost = np.zeros(n_dual)
@@ -509,10 +530,14 @@ class ForceLimitedProblem:
             if self._repair_weight is None:
                 return 0.0
             total = sum(v for v in x[6:].tolist() if v > 0.0)
-            worst = float(deficit.max())
+            worst = float(np.maximum.reduce(deficit))
             if worst > 0.0:
                 total += worst * self._repair_weight
+            elif not worst <= 0.0:  # NaN: no certificate
+                return 0.0
             return gain / total * (1.0 - BOUND_ROUNDING) if total > 0.0 else math.inf
+        if not np.isfinite(deficit).all():
+            return 0.0
         z = x[6:].clip(min=0.0)
         slack = 1e-12 * (1.0 + float(np.abs(y).max()))
         short = deficit > slack
