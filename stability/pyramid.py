@@ -61,7 +61,12 @@ def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 #: Up to this many contacts, :func:`scaled_frames` works on Python floats: one numpy call
 #: costs about as much as twenty float operations, and a frame needs about twenty.
-_FLOAT_FRAMES = 24
+_FLOAT_FRAMES = 16
+#: The helper axes ``a`` (x, y) and the matrices with ``n @ _CROSS[a] = n x a``.
+_HELPERS = np.eye(3)[:2]
+_CROSS = np.zeros((2, 3, 3))
+_CROSS[0, 2, 1], _CROSS[0, 1, 2] = 1.0, -1.0  # n x (1, 0, 0) = (0, z, -y)
+_CROSS[1, 2, 0], _CROSS[1, 0, 2] = -1.0, 1.0  # n x (0, 1, 0) = (-z, 0, x)
 
 
 def scaled_frames(normals: np.ndarray, mu: np.ndarray) -> np.ndarray:
@@ -74,9 +79,17 @@ def scaled_frames(normals: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     mu = np.asarray(mu, dtype=float).reshape(-1)
-    if len(normals) > _FLOAT_FRAMES:
-        t1, t2 = tangent_basis(normals)
-        return np.stack([normals, mu[:, None] * t1, mu[:, None] * t2], axis=1)
+    count = len(normals)
+    if count > _FLOAT_FRAMES:
+        helper = (np.abs(normals[:, 0]) > 0.9).view(np.int8)  # 1 where a = y
+        along = normals[np.arange(count), helper]  # n . a
+        scale = mu / np.sqrt(1.0 - along * along)
+        frames = np.empty((count, 3, 3))
+        frames[:, 0] = normals
+        np.matmul(normals[:, None, :], _CROSS[helper], out=frames[:, 1:2])
+        np.subtract(normals * along[:, None], _HELPERS[helper], out=frames[:, 2])
+        frames[:, 1:] *= scale[:, None, None]
+        return frames
     rows = []
     for (x, y, z), friction in zip(normals.tolist(), mu.tolist(), strict=True):
         if abs(x) > 0.9:  # a = (0, 1, 0): n x a = (-z, 0, x)
