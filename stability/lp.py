@@ -243,14 +243,15 @@ class ForceLimitedProblem:
         self.fallbacks = 0
         cs = contact_set
         n, r = len(cs), cs.edges
-        lever = cs.positions - cs.reference
-        squares = np.add.reduce(lever * lever, axis=1)
-        self._length_scale = max(math.sqrt(float(np.maximum.reduce(squares))), 1e-2)
+        # (Float arithmetic on the levers: a numpy call per step would cost more.)
+        levers = (cs.positions - cs.reference).tolist()
+        spread = math.sqrt(max(x * x + y * y + z * z for x, y, z in levers))
+        self._length_scale = max(spread, 1e-2)
         # Edge j of contact i is circle_j @ frame_i; its column of the Newton-Euler rows is
         # (e, l x e / L) = circle_j @ frame_i @ [I | S(l_i)^T / L], built for all at once.
-        homogeneous = np.empty((n, 4))
-        homogeneous[:, 0] = 1.0
-        np.multiply(lever, 1.0 / self._length_scale, out=homogeneous[:, 1:])
+        inverse = 1.0 / self._length_scale
+        homogeneous = np.array([(1.0, x * inverse, y * inverse, z * inverse)
+                                for x, y, z in levers])
         wrench_rows = scaled_frames(cs.normals, cs.mu) @ (homogeneous @ _LEVER).reshape(n, 3, 6)
         columns = edge_circle(r) @ wrench_rows  # (n, r, 6)
         owner, edges, membership, self._contacts, cover_columns = _layout(n, r)

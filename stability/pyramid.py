@@ -61,7 +61,7 @@ def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 #: Up to this many contacts, :func:`scaled_frames` works on Python floats: one numpy call
 #: costs about as much as twenty float operations, and a frame needs about twenty.
-_FLOAT_FRAMES = 16
+_FLOAT_FRAMES = 24
 #: The helper axes ``a`` (x, y) and the matrices with ``n @ _CROSS[a] = n x a``.
 _HELPERS = np.eye(3)[:2]
 _CROSS = np.zeros((2, 3, 3))

@@ -194,9 +194,9 @@ def test_one_shot_workspaces_are_per_thread():
     assert not failures
 
 
-@pytest.mark.parametrize("count", [5, 16, 17, 60])
+@pytest.mark.parametrize("count", [5, 24, 25, 60])
 def test_scaled_frames_follow_the_pyramid_convention(count):
-    """Both the float loop (<= 16 contacts) and the array path give rows n, mu t1, mu t2."""
+    """Both the float loop (<= 24 contacts) and the array path give rows n, mu t1, mu t2."""
     rng = np.random.default_rng(count)
     normals = rng.normal(size=(count, 3))
     normals[0] = [0.95, 0.2, 0.0]  # |n_x| > 0.9: the helper axis is y

@@ -3,12 +3,17 @@
 Stances come from :func:`stability.examples.ladder_stance` with 1, 2 and 5 contacts per limb
 (4, 8 and 20 contacts). Queries are seeded random CoMs in front of the ladder. The same run
 times ``scipy.optimize.linprog`` (HiGHS) on the identical LP as the baseline, the batch call
-for one stance and many loads, and the CoM region's build time and batch ``contains``
-throughput; it ends with the targets and whether this run met them. Progress goes to stderr.
+for one stance and many loads, the prepared solve along a smooth CoM path (successive loads,
+as a planner's, where each solve starts from the last one's working set), and the CoM
+region's build time and batch ``contains`` throughput; it ends with the targets and whether
+this run met them. Each time is the median over the queries, measured in
+:data:`ROUNDS` rounds, the lowest round reported (as ``timeit`` does: the machine's other
+load only ever adds time), the baseline included. Progress goes to stderr.
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 
@@ -31,12 +36,17 @@ from stability.examples import ladder_stance
 MASS = 48.0  # [kg]
 HAND_LIMIT = 120.0  # [N] per hand contact
 CONTACTS_PER_LIMB = (1, 2, 5)
-#: The slow methods get fewer queries; their times are seconds, not microseconds.
+#: The slow methods get fewer queries and one round; their times are seconds, not
+#: microseconds.
 SLOW_QUERIES = {"hull": 20, "minkowski": 3}
-#: Issue 8's targets [s]: (what, contacts, column, limit).
+#: Rounds of every measurement; the lowest round's median is reported.
+ROUNDS = 3
+#: Issue 8's targets [s]: (what, contacts, column, limit); the 4-contact prepared one is
+#: the target before issue 8.
 TARGETS = (
     ("one-shot evaluate(method='lp')", 4, "one_shot", 60e-6),
     ("one-shot evaluate(method='lp')", 20, "one_shot", 200e-6),
+    ("prepared ForceLimitedProblem.solve", 4, "prepared", 20e-6),
     ("prepared ForceLimitedProblem.solve", 20, "prepared", 60e-6),
     ("CoM region build", 20, "region_build", 30e-3),
 )
@@ -55,13 +65,23 @@ def _coms(count: int, seed: int = 0) -> np.ndarray:
     )
 
 
-def _median_time(function, inputs) -> float:
-    times = []
-    for item in inputs:
-        start = time.perf_counter()
-        function(item)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def _path(count: int) -> np.ndarray:
+    """CoMs along a smooth path through the same box as :func:`_coms` [m]: successive loads."""
+    t = np.linspace(0.0, 1.0, count)
+    return np.column_stack([-0.45 * t, 0.1 * np.sin(6.0 * t), 0.5 + 0.5 * t])
+
+
+def _median_time(function, inputs, rounds: int = ROUNDS) -> float:
+    """The lowest of ``rounds`` medians of ``function`` over ``inputs`` [s]."""
+    medians = []
+    for _ in range(rounds):
+        times = []
+        for item in inputs:
+            start = time.perf_counter()
+            function(item)
+            times.append(time.perf_counter() - start)
+        medians.append(statistics.median(times))
+    return min(medians)
 
 
 def _format(seconds: float | None) -> str:
@@ -82,6 +102,7 @@ def run(*, repeats: int) -> None:
         "contacts",
         "lp (evaluate)",
         "lp (prepared)",
+        "lp (prepared, path)",
         "lp (batch, mean per load)",
         "linprog baseline",
         "speed-up (prepared)",
@@ -98,6 +119,7 @@ def run(*, repeats: int) -> None:
 
     measured: dict[tuple[int, str], float] = {}
     rates = {}
+    load_before = os.getloadavg()[0]
     for per_limb in CONTACTS_PER_LIMB:
         contacts = ladder_stance(per_limb, mass=MASS, hand_limit=HAND_LIMIT)
         n = len(contacts)
@@ -110,6 +132,15 @@ def run(*, repeats: int) -> None:
         )
         one_shot = _median_time(lambda c, s=contacts: evaluate(s, c, MASS), coms)
         prepared = _median_time(problem.solve, wrenches)
+        path_wrenches = np.array(
+            [-disturbance_wrench(c, MASS, reference=contact_set.reference)
+             for c in _path(repeats)]
+        )
+        # One pass, in order: each solve starts from the last one's working set.
+        along = _median_time(
+            ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).solve,
+            path_wrenches, rounds=1,
+        )
         batch_start = time.perf_counter()
         answers = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).solve_many(
             wrenches
@@ -123,7 +154,8 @@ def run(*, repeats: int) -> None:
         for method, count in SLOW_QUERIES.items():
             try:
                 slow[method] = _median_time(
-                    lambda c, s=contacts, m=method: evaluate(s, c, MASS, method=m), coms[:count]
+                    lambda c, s=contacts, m=method: evaluate(s, c, MASS, method=m), coms[:count],
+                    rounds=1,
                 )
             except TooManyVerticesError:
                 slow[method] = None
@@ -131,6 +163,7 @@ def run(*, repeats: int) -> None:
             str(n),
             _format(one_shot),
             _format(prepared),
+            _format(along),
             _format(batch),
             _format(baseline),
             f"{baseline / prepared:.0f}x",
@@ -170,9 +203,13 @@ def run(*, repeats: int) -> None:
     console.print(region_table)
     console.print(targets)
     console.print(
-        "'prepared' reuses one ForceLimitedProblem per stance, as a planner does; 'batch' is "
+        "'prepared' reuses one ForceLimitedProblem per stance, as a planner does, over the "
+        "random CoMs; 'prepared, path' solves loads along a smooth CoM path in order, each "
+        "solve starting from the last one's working set; 'batch' is "
         "ForceLimitedProblem.solve_many over all the CoMs, set-up included, divided by their "
         "number; 'HiGHS answers' is the share of lp answers decided by the exact LP (ratios "
-        "near 1, or bounds the check did not accept). Timings on a shared 2-core machine vary "
-        "by up to 2x with load."
+        "near 1, or bounds the check did not accept). Each time is the lowest of "
+        f"{ROUNDS} rounds' medians (the path: one round). Load average of the machine "
+        f"(1 min): {load_before:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
+        f"{os.cpu_count()} cores; timings vary by up to 2x with load."
     )
