@@ -332,7 +332,7 @@ class _Runner:
             #: guarded place: limb -> its chain's targets frozen at touch-down
             self.frozen: dict[str, np.ndarray] = {}
             #: ... and after the place, the offset from the plan they keep until it moves
-            self.offsets: dict[str, np.ndarray] = {}
+            self.offsets: dict[str, tuple[np.ndarray, float]] = {}
             model = scene.model
             lower = np.array([model.lowerPositionLimit[robot.joint_q_index(n)] for n in servo])
             upper = np.array([model.upperPositionLimit[robot.joint_q_index(n)] for n in servo])
@@ -382,8 +382,10 @@ class _Runner:
             elif mode == "open":
                 targets[slots] = self.lower[slots]
                 velocities[slots] = 0.0
-        for limb, offset in self.offsets.items():
-            targets[self.limb_slots[limb]] += offset
+        blend = self.settings.place_blend
+        for limb, (offset, since) in self.offsets.items():
+            weight = 0.0 if blend <= 0 else max(0.0, 1.0 - (t - since) / blend)
+            targets[self.limb_slots[limb]] += weight * offset
         for limb, frozen in self.frozen.items():
             targets[self.limb_slots[limb]] = frozen
             velocities[self.limb_slots[limb]] = 0.0
@@ -417,17 +419,18 @@ class _Runner:
         return self._grasps[key]
 
     def _guard(self, t: float, previous: Phase, phase: Phase) -> None:
-        """Guarded place at a phase change: a limb frozen at touch-down keeps that offset
-        from the plan once its place ends, until it moves again."""
+        """Guarded place at a phase change: a limb frozen at touch-down starts from that
+        offset from the plan once its place ends, and presses onto its hold as the offset
+        fades over ``place_blend``."""
         if previous is phase:
             return
         for limb in list(self.frozen):
             if phase.segment != previous.segment or phase.name != "track":
                 end = self.plan.segments[previous.segment].waypoints[-1].q
                 planned = end[self.servo_plan[self.limb_slots[limb]]]
-                self.offsets[limb] = self.frozen.pop(limb) - planned
-                logger.debug("guarded place: %s keeps %s rad from the plan", limb,
-                             np.round(self.offsets[limb], 4))
+                self.offsets[limb] = (self.frozen.pop(limb) - planned, t)
+                logger.debug("guarded place: %s starts %s rad from the plan", limb,
+                             np.round(self.offsets[limb][0], 4))
         moving = self.plan.segments[phase.segment].moving_limb
         if phase.name in ("open", "track") and moving in self.offsets and (
             self.plan.segments[phase.segment].kind != "place"

@@ -56,10 +56,14 @@ class ReplaySettings:
         after_failure: Simulated time kept after the first failure, so the record shows what
             followed [s].
         guarded_place: A placing limb stops at touch-down: once it touches its new hold,
-            its own joints keep the targets they had (and that offset from the plan until
-            the limb moves again), so servo sag under three-point support does not become a
-            push that lifts the body off its other holds (measured: without it the
-            planner's first move ended with both hands rocking off rung 4).
+            its own joints keep the targets they had until the place ends, so servo sag
+            under three-point support does not become a push that lifts the body off its
+            other holds (measured: without it the planner's first move ended with both
+            hands rocking off rung 4).
+        place_blend: After a guarded place, that offset from the plan fades to zero over
+            this long [s], so the placed limb takes its planned share of the load before
+            the next limb lets go (measured: kept for good, the placed foot carried nothing
+            and slipped when the other foot lifted).
         friction_check: The plan's contacts are also evaluated with every friction
             coefficient scaled by this [-]: lp's strength ratio scales force caps, not
             friction, and a plan at ratio 0.69 slipped in physics where 0.9 mu gave it 1.05.
@@ -77,12 +81,13 @@ class ReplaySettings:
     after_failure: float = 0.5
     friction_check: float = 0.9
     guarded_place: bool = True
+    place_blend: float = 0.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
             raise ReplayInputError.for_field("physics", self.physics, "a SimSettings")
         for name in ("settle_time", "finger_time", "final_hold", "tracking_after",
-                     "after_failure", "grasp_squeeze"):
+                     "after_failure", "grasp_squeeze", "place_blend"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                 math.isfinite(value) and value >= 0
@@ -122,6 +127,7 @@ class ReplaySettings:
             "after_failure": self.after_failure,
             "friction_check": self.friction_check,
             "guarded_place": self.guarded_place,
+            "place_blend": self.place_blend,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -158,6 +164,8 @@ class ReplaySettings:
              "simulated after the first failure, to record what followed"),
             ("guarded_place", "on" if self.guarded_place else "off",
              "a placing limb stops where it touches its hold"),
+            ("place_blend", f"{self.place_blend:g} s",
+             "then presses onto it as planned, the offset fading over this"),
             ("friction_check", f"{self.friction_check:g} mu",
              "plan also evaluated with less friction (lp's ratio does not scale friction)"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
