@@ -18,8 +18,10 @@ daqp solves the LP's dual, ``max b . y`` over ``G_ij . y <= (P / F_i) z_i + sum_
 z_e``, ``z >= 0``, ``sum z <= 1``, regularised by :data:`DUAL_REGULARIZATION`, in
 6 + (number of caps) variables. From its output, every solve computes in plain arithmetic:
 
-- a **lower bound** on ``s*``: the dual point, made exactly feasible, gives ``b . y <= s*``
-  (weak duality);
+- a **lower bound** on ``s*``: the dual point, made exactly feasible (each cap multiplier
+  raised by the rows' largest violation over its coefficient, or by its own rows' need when
+  that is not enough), gives ``b . y / sum z <= s*`` (weak duality), reduced by
+  :data:`BOUND_ROUNDING` (1e-12) for its own rounding;
 - an **upper bound**: the multipliers are edge weights; clipped to ``u >= 0`` they give forces
   exactly inside their pyramids, whose Newton-Euler residual is checked against
   :data:`~stability.backend.FEASIBILITY_TOLERANCE` (1e-6 of the load), and the largest share
@@ -35,6 +37,12 @@ raises :class:`~stability.errors.SolverError`. What the fast path delivers is th
 that balance the load to 1e-6 of it, inside every pyramid, using at most ``strength_ratio``
 of every cap, with ``strength_ratio`` within 1e-5 of the optimum; ``stable`` decided by these
 bounds only more than 1e-5 from 1.
+
+Set-up and checks are written for few numpy calls (each costs about a microsecond, as much
+as twenty float operations): per-contact quantities in float arithmetic, the edge columns in
+three matrix products, and one product giving the residual, every cap's share and the
+forces. :func:`solve_once` (the one-shot path of :func:`stability.evaluate`) borrows a daqp
+workspace of its size from the thread's shared ones instead of setting up its own.
 """
 
 from __future__ import annotations
