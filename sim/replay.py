@@ -567,7 +567,6 @@ class _Runner:
         normal: dict[str, float] = {}
         tangential: dict[str, np.ndarray] = {}
         use: dict[str, float] = {}
-        names = sim.loaded.links
         index_link = self.index_link
         for point in pybullet.getContactPoints(bodyA=sim.loaded.robot,
                                                physicsClientId=sim.client):
@@ -583,7 +582,6 @@ class _Runner:
             if point[9] > 1.0 and mu > 0:  # points under 1 N are settling noise
                 use[limb] = max(use.get(limb, 0.0),
                                 float(np.linalg.norm(f_t)) / (mu * float(point[9])))
-        del names
         forces = {limb: (normal[limb], float(np.linalg.norm(tangential[limb])))
                   for limb in normal}
         return forces, use
