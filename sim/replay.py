@@ -8,9 +8,16 @@ actuated: only the contacts hold and move it.
 
 Fingers: a hand that leaves its hold opens its fingers (to their lower limits) first, while
 the arm holds the segment's first waypoint for ``finger_time``; a hand that arrives closes
-them onto the plan's grasp (the IK's finger bisection; ``grasp_squeeze`` past it, at the
-finger torque limit, when set) for ``finger_time`` before the next segment loads it. Those
+them for ``finger_time`` before the next segment loads it. A holding hand's fingers close by
+the paper's bisection, each joint until its phalanges touch the rung (``grasp_gap``) at the
+plan's hand pose, and hold there: no preload, each phalanx resisting up to its torque limit
+once loaded, as ``lp`` models the grip (``grasp_squeeze`` presses past it instead). Those
 pauses are inserted into the plan's clock; the plan's ``t`` is kept beside the replay's.
+
+Placing: a placing limb stops where it touches its new hold (``guarded_place``), and that
+offset from the plan fades over ``place_blend`` once the place ends, so servo sag under
+three-point support neither lifts the body off its other holds nor leaves the placed limb
+unloaded when the next one lets go.
 
 At every sample (``sample_every`` physics steps) the replay reads the engine's contacts,
 turns them into ``stability.Contact``s and evaluates them with ``lp`` at the simulated CoM
