@@ -13,6 +13,9 @@ from stability.errors import StabilityInputError
 GEOMETRY_TOLERANCE = 1e-9
 
 
+#: Points per block of :meth:`ConvexPolygon.contains` (two float columns fit in L2) [-].
+_BLOCK = 16384
+
 @dataclass(frozen=True, eq=False)
 class ConvexPolygon:
     """A convex polygon given by its vertices in counter-clockwise order, shape (k, 2) [m].
@@ -84,8 +87,25 @@ class ConvexPolygon:
 
     def contains(self, points: np.ndarray, tolerance: float = GEOMETRY_TOLERANCE) -> np.ndarray:
         """Whether each point, shape (n, 2) or (2,) [m], lies in the polygon (within
-        ``tolerance`` [m]); returns a bool array of shape (n,)."""
-        return self.signed_distance(points) <= tolerance
+        ``tolerance`` [m]); returns a bool array of shape (n,).
+
+        For ``k >= 3`` this tests the half-planes one edge at a time on blocks of points that
+        fit in cache: the same answer as ``signed_distance(points) <= tolerance``, without the
+        (n, k) matrix product, which is memory-bound for large batches.
+        """
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        if len(self.vertices) < 3:
+            return self.signed_distance(points) <= tolerance
+        inside = np.empty(len(points), dtype=bool)
+        bounds = self.offsets + tolerance
+        for start in range(0, len(points), _BLOCK):
+            x = points[start:start + _BLOCK, 0]
+            y = points[start:start + _BLOCK, 1]
+            block = np.ones(len(x), dtype=bool)
+            for (nx, ny), bound in zip(self.normals.tolist(), bounds.tolist(), strict=True):
+                block &= x * nx + y * ny <= bound
+            inside[start:start + _BLOCK] = block
+        return inside
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +119,13 @@ class PlaneFrame:
     def project(self, points: np.ndarray) -> np.ndarray:
         """In-plane coordinates of 3D points, shape (n, 3) -> (n, 2) [m] (projected along the
         normal)."""
-        return (np.atleast_2d(points) - self.origin) @ self.axes.T
+        points = np.atleast_2d(points)
+        # Column by column: a (n, 3) @ (3, 2) product is memory-bound for large n.
+        relative = [points[:, i] - self.origin[i] for i in range(3)]
+        return np.column_stack([
+            relative[0] * axis[0] + relative[1] * axis[1] + relative[2] * axis[2]
+            for axis in self.axes.tolist()
+        ])
 
     def lift(self, coordinates: np.ndarray) -> np.ndarray:
         """3D points of in-plane coordinates, shape (n, 2) -> (n, 3) [m]."""
