@@ -184,7 +184,14 @@ def test_quick_run_is_the_same_for_any_worker_count(caged_scene, flat_scene):
     two = run_accuracy(caged_scene, flat_scene, config=config, workers=2)
     for a, b in zip(one.data["trials"], two.data["trials"], strict=True):
         assert a["held"] == b["held"] and a["reason"] == b["reason"]
-        assert a["ratios"] == b["ratios"]
+        # the physics is bit-identical; an LP solve in another process may differ in the
+        # last bits
+        for method, ratio in a["ratios"].items():
+            other = b["ratios"][method]
+            if isinstance(ratio, float):
+                assert other == pytest.approx(ratio, rel=1e-9, abs=1e-12)
+            else:
+                assert other == ratio
         assert a["final_drift"] == b["final_drift"]
     assert "accuracy.png" in one.figures
     assert "## Settings" in one.markdown and "friction (rungs)" in one.markdown
