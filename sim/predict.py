@@ -18,6 +18,7 @@ def strength_ratio(contacts, limits, com, mass, method: str, wrench=None) -> flo
             mass,
             method=method,
             effector_limits=limits,
+            allow_unused_limits=True,
             gravity=(0.0, 0.0, -GRAVITY),
             external_wrench=wrench,
         ).strength_ratio
