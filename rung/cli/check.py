@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         ratio = result["strength_ratio"]
         note = METHODS[name].summary
         if not result["exact"]:
-            note += " (ratio certified to 5e-6)"
+            note += " (ratio within 1e-5 of a certified lower bound)"
         add_row(
             shown,
             name,
