@@ -22,7 +22,7 @@ import numpy as np
 from scenes import GRAVITY, FrictionConfig, Scene
 from sim.errors import SimError, SimInputError
 from sim.hold import external_wrench, hold_pose
-from sim.limits import scale_limits
+from sim.limits import nominal_finger_torque, scaled_contacts
 from sim.physics import Simulation
 from sim.pool import run_tasks
 from sim.poses import tilt_pose
@@ -152,9 +152,7 @@ def predict(scene: Scene, q, stance, grip: float, force=None) -> dict[str, float
     limits scaled by ``grip`` and a pelvis force [N] (None: gravity only)."""
     com = scene.center_of_mass(q)
     wrench = external_wrench(force, q[:3], com)
-    contacts, limits = scale_limits(
-        scene.contacts(q, stance), scene.effector_limits(stance), finger=grip
-    )
+    contacts, limits = scaled_contacts(scene.force_limits, scene.contacts(q, stance), finger=grip)
     return {m: strength_ratio(contacts, limits, com, scene.robot.mass, m, wrench) for m in METHODS}
 
 
@@ -162,7 +160,7 @@ def run_trial(scene_config, q, stance_text: str, grip: float, force, settings) -
     """One trial (a pool task): PyBullet's outcome and every estimator's ratio."""
     scene = Scene(scene_config)
     stance = scene.parse_stance(stance_text)
-    torque = grip * scene.robot.limbs["left_hand"].finger_torque
+    torque = grip * nominal_finger_torque(scene.force_limits)
     force = None if force is None else np.asarray(force, dtype=float)
     result = hold_pose(
         scene,

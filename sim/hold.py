@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenes import GRAVITY, Ground, Scene, Stance
-from sim.engine_contacts import effector_limits, to_contacts
-from sim.limits import scale_limits
+from sim.engine_contacts import to_contacts
+from sim.limits import nominal_finger_torque, scaled_contacts
 from sim.physics import Simulation
 from sim.predict import ratio_json
 from sim.settings import SimSettings
@@ -140,9 +140,7 @@ def online_strength_ratio(scene: Scene, simulation: Simulation, points) -> float
     contacts = to_contacts(scene, points)
     if not contacts:
         return float("inf")
-    contacts, limits = scale_limits(
-        contacts, effector_limits(scene, contacts), finger=simulation.grip
-    )
+    contacts, limits = scaled_contacts(scene.force_limits, contacts, finger=simulation.grip)
     com = simulation.center_of_mass()
     try:
         verdict = evaluate(
@@ -194,7 +192,7 @@ def hold_pose(
         limb for limb in holds if scene.robot.limbs[limb].is_hand and holds[limb] != "ground"
     )
     torque = (
-        scene.robot.limbs["left_hand"].finger_torque
+        nominal_finger_torque(scene.force_limits)
         if finger_torque is None
         else float(finger_torque)
     )

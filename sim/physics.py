@@ -15,6 +15,7 @@ import pybullet
 from scenes import GRAVITY, Scene
 from scenes.pybullet_loader import PybulletScene, contact_friction, link_poses, load_pybullet
 from sim.errors import SimError
+from sim.limits import grip_scale
 from sim.settings import SimSettings
 
 logger = logging.getLogger(__name__)
@@ -128,9 +129,8 @@ class Simulation:
             ]
             for index in self.loaded.links.values()
         }
-        nominal = scene.robot.limbs["left_hand"].finger_torque
         #: Finger torque over the robot file's: the scale on every grip limit (Eq 7) [-].
-        self.grip = 1.0 if finger_torque is None or nominal == 0 else finger_torque / nominal
+        self.grip = grip_scale(scene.force_limits, finger_torque)
         self._servo(finger_torque, closing_limbs)
         self._pin = self._pin_base()
 

@@ -26,12 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes import FINGERS_SUFFIX, GRAVITY, Scene
-from sim.engine_contacts import effector_limits as engine_limits
+from scenes import GRAVITY, Effector, ForceLimits, Part, Scene
 from sim.engine_contacts import to_contacts
 from sim.errors import SimError, SimInputError
 from sim.hold import external_wrench, hold_pose
-from sim.limits import scale_limits
+from sim.limits import nominal_finger_torque, scaled_contacts
 from sim.physics import Simulation
 from sim.pool import run_tasks
 from sim.predict import strength_ratio
@@ -164,20 +163,23 @@ def four_point_poses(scene: Scene, config: Table4Config) -> list:
     return accepted
 
 
-def least_predicted_grip(contacts, limits, com, mass, method, wrench, config) -> dict:
+def least_predicted_grip(
+    contacts, limits: ForceLimits, com, mass, method, wrench, config
+) -> dict:
     """The least finger scale (of the robot file's torque) at which ``method`` predicts
-    support: {"low", "high"} brackets it ("low" None: already at 0; "high" None: not even
-    at the range's end, "inf"); NaN bounds when the method refused."""
+    support, with ``contacts`` capped by ``limits`` scaled (:func:`sim.limits.scaled_contacts`):
+    {"low", "high"} brackets it ("low" None: already at 0; "high" None: not even at the range's
+    end, "inf"); NaN bounds when the method refused."""
+    without_fingers = [c for c in contacts if Effector.parse(c.effector).part is not Part.FINGERS]
 
     def ratio(grip: float) -> float:
         if grip == 0.0:  # a zero cap is no contact: the finger contacts are left out
-            kept = [c for c in contacts if not c.effector.endswith(FINGERS_SUFFIX)]
-            if not kept:
+            if not without_fingers:
                 return math.inf
-            caps = {e: v for e, v in limits.items() if not e.endswith(FINGERS_SUFFIX)}
-            return strength_ratio(kept, caps, com, mass, method, wrench)
-        scaled, scaled_limits = scale_limits(contacts, limits, finger=grip)
-        return strength_ratio(scaled, scaled_limits, com, mass, method, wrench)
+            kept, caps = scaled_contacts(limits, without_fingers)
+        else:
+            kept, caps = scaled_contacts(limits, contacts, finger=grip)
+        return strength_ratio(kept, caps, com, mass, method, wrench)
 
     at_zero = ratio(0.0)
     if math.isnan(at_zero):
@@ -210,7 +212,7 @@ def study_pose_load(scene_config, q, stance_text, com, mass, load, config, setti
     scene = Scene(scene_config)
     stance = scene.parse_stance(stance_text)
     q = np.asarray(q)
-    nominal = scene.robot.limbs["left_hand"].finger_torque
+    nominal = nominal_finger_torque(scene.force_limits)
     force = np.asarray(load, dtype=float) * scene.robot.mass * GRAVITY
     trials = []
 
@@ -267,7 +269,7 @@ def study_pose_load(scene_config, q, stance_text, com, mass, load, config, setti
     com = np.asarray(com)
     wrench = external_wrench(force, q[:3], com)
     contacts = scene.contacts(q, stance)
-    limits = scene.effector_limits(stance)
+    limits = scene.force_limits
     predicted = {
         method: least_predicted_grip(contacts, limits, com, mass, method, wrench, config)
         for method in METHODS
@@ -289,7 +291,7 @@ def study_pose_load(scene_config, q, stance_text, com, mass, load, config, setti
         friction = simulation.friction
     engine_wrench = external_wrench(force, q[:3], engine_com)
     predicted["lp (engine contacts)"] = least_predicted_grip(
-        engine, engine_limits(scene, engine), engine_com, mass, "lp", engine_wrench, config
+        engine, scene.force_limits, engine_com, mass, "lp", engine_wrench, config
     )
     return {
         "load": list(load),
@@ -342,7 +344,7 @@ def run_table4(
     for number, result in zip(keys, results, strict=True):
         result["pose"] = number
         rows.append(result)
-    nominal = scene.robot.limbs["left_hand"].finger_torque
+    nominal = nominal_finger_torque(scene.force_limits)
     first = poses[0]
     grid = []
     for x in config.grid_x:
@@ -351,7 +353,7 @@ def run_table4(
             com = np.asarray(first.com)
             bracket = least_predicted_grip(
                 scene.contacts(first.q, first.stance),
-                scene.effector_limits(first.stance),
+                scene.force_limits,
                 com,
                 first.mass,
                 "lp",

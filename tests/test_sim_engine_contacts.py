@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sim.engine_contacts import effector_limits, to_contacts
+from sim.engine_contacts import to_contacts
 from sim.physics import Simulation
 from sim.poses import tilt_pose
 from stability import evaluate
@@ -26,14 +26,14 @@ def test_engine_contacts_match_scene_contacts_on_a_resting_pose(flat_scene):
         assert match.max_force == pytest.approx(contact.max_force)
         assert match.effector == contact.effector
         assert match.mu == pytest.approx(contact.mu)
-    assert effector_limits(flat_scene, engine) == flat_scene.effector_limits(stance)
+    assert flat_scene.contact_limits(engine) == flat_scene.effector_limits(stance)
     # Both sets give the same verdict for the CoM PyBullet reports.
     np.testing.assert_allclose(com, flat_scene.center_of_mass(q), atol=2e-3)
     a = evaluate(
         engine,
         com,
         flat_scene.robot.mass,
-        effector_limits=effector_limits(flat_scene, engine),
+        effector_limits=flat_scene.contact_limits(engine),
         gravity=(0, 0, -9.80665),
     )
     b = evaluate(

@@ -48,7 +48,8 @@ def test_lp_threshold_matches_an_independent_lp(caged_scene, pose, load):
         wrench,
         scaled=lambda effector: effector.endswith(FINGERS_SUFFIX),
     )
-    bracket = least_predicted_grip(contacts, limits, com, mass, "lp", wrench, CONFIG)
+    bracket = least_predicted_grip(contacts, caged_scene.force_limits, com, mass, "lp", wrench,
+                                   CONFIG)
     if exact < 1e-9:
         assert bracket == {"low": None, "high": 0.0}
     elif math.isinf(exact):
@@ -64,7 +65,7 @@ def test_some_load_needs_the_fingers(caged_scene, pose):
     com = np.asarray(pose.com)
     bracket = least_predicted_grip(
         caged_scene.contacts(pose.q, pose.stance),
-        caged_scene.effector_limits(pose.stance),
+        caged_scene.force_limits,
         com,
         pose.mass,
         "lp",
