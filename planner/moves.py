@@ -53,6 +53,8 @@ class MoveOptions:
 
     Attributes:
         lift_height: How far a pad moves straight off (and onto) its hold [m].
+        lift_extra: How much further it may go, 1 cm at a time, until the limb is clear of
+            its hold by the swing's planning margin [m].
         hand_retreat: How far a hand then draws back toward the climber, horizontally, before
             its swing (and comes forward after it) [m]: a hand above a rung reaches past
             it, and the forearm would sweep through the next rung.
@@ -69,6 +71,7 @@ class MoveOptions:
     """
 
     lift_height: float = 0.05
+    lift_extra: float = 0.05
     hand_retreat: float = 0.12
     retreat_keeps_com: bool = False
     via_retreat: float = 0.15
@@ -462,6 +465,31 @@ class MovePlanner:
         normal = self._hold_normal(path[-1], limb, hold)
         path += self._line(path[-1], support, limb, normal * self.options.lift_height, kind,
                            source, target)
+        # further, 1 cm at a time, until the limb is clear of its hold by the swing's
+        # planning margin (open fingers can still graze a thin rung after lift_height)
+        wanted = self.options.motion.margin
+        extra = 0.0
+        gap = self._hold_gap(path[-1], limb, hold)
+        up = np.array([0.0, 0.0, 1.0])
+        directions = [normal, up, -self._forward, (up - self._forward) / math.sqrt(2.0)]
+        while gap < wanted and extra < self.options.lift_extra - 1e-9:
+            # the 1 cm step (along the normal, up, back or up and back) that opens the gap
+            # most: open fingers can slide along a rung while the palm lifts off it
+            best = None
+            for direction in directions:
+                try:
+                    more = self._line(path[-1], support, limb, direction * 0.01, kind,
+                                      source, target)
+                except _Failed:
+                    continue
+                opened = self._hold_gap(more[-1], limb, hold)
+                if opened > gap + 1e-4 and (best is None or opened > best[0]):
+                    best = (opened, more)
+            if best is None:
+                break
+            gap, more = best
+            path += more
+            extra += 0.01
         for index, waypoint in enumerate(path):
             reason = checker.explain(waypoint)
             if reason is not None:
@@ -480,12 +508,23 @@ class MovePlanner:
                                          keep_com=self.options.retreat_keeps_com)
                 except _Failed:
                     continue
-                if all(strict.is_valid(waypoint) for waypoint in retreat):
+                # valid, and no closer to the hold it left than before (a retreat can bring
+                # open fingers back against the rung)
+                if (all(strict.is_valid(waypoint) for waypoint in retreat)
+                        and self._hold_gap(retreat[-1], limb, hold) >= min(gap, wanted)):
                     path += retreat
                     break
         if kind == "place":
             path.reverse()
         return PlannedSegment(kind, limb, support, whitelist, tuple(path), checker)
+
+    def _hold_gap(self, q, limb, hold) -> float:
+        """Least signed distance of ``limb``'s contact links from the object of ``hold`` [m]."""
+        scene = self.scene
+        name = scene.hold(hold).name
+        links = [link for link in scene.robot.limbs[limb].contact_links
+                 if link in scene.collision.owner]
+        return min(scene.distance(q, link, name) for link in links)
 
     def _hold_normal(self, q, limb, hold) -> np.ndarray:
         """Mean contact normal of ``limb`` on ``hold`` at ``q`` (away from the hold)."""
