@@ -33,6 +33,15 @@ DAQP_INFEASIBLE = -1
 #: Largest constraint violation accepted from any solver, in the problem's scaled units (the
 #: rows are scaled so that the load is 1): daqp's default primal tolerance is 1e-6.
 FEASIBILITY_TOLERANCE = 1e-6
+#: HiGHS methods and options tried in turn: HiGHS's own choice and its interior point method at
+#: their default tolerances (1e-7), then the dual simplex and the interior point at 1e-10.
+_TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+_HIGHS_ATTEMPTS = (
+    ("highs", {}),
+    ("highs-ipm", {}),
+    ("highs-ds", _TIGHT),
+    ("highs-ipm", _TIGHT),
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,24 +99,29 @@ def solve_highs(cost: np.ndarray, lp: LinearProgram, what: str) -> Solution:
     if len(lp.b_ub):
         problem.update(A_ub=lp.A_ub, b_ub=lp.b_ub)
     # HiGHS's simplex can end undecided on nearly infeasible problems; its interior-point
-    # method then settles them.
-    for method in ("highs", "highs-ipm"):
-        result = linprog(cost, method=method, **problem)
-        if result.status in (0, 2):
-            break
-        logger.info("HiGHS (%s) did not decide the %s: %s", method, what, result.message)
-    if result.status == 2:
-        return Solution(None, "highs")
-    if result.status != 0:
+    # method then settles them. HiGHS's tolerances apply to its own internal scaling, so an
+    # answer can miss ours on badly conditioned contact sets (coincident engine points): it is
+    # then solved again with tolerances a thousand times tighter before being refused.
+    worst = float("inf")
+    for method, options in _HIGHS_ATTEMPTS:
+        result = linprog(cost, method=method, options=options, **problem)
+        if result.status == 2:
+            return Solution(None, "highs")
+        if result.status != 0:
+            logger.info("HiGHS (%s) did not decide the %s: %s", method, what, result.message)
+            continue
+        x = np.clip(result.x, lp.lower, lp.upper)
+        worst = violation(lp, x)
+        if worst <= FEASIBILITY_TOLERANCE:
+            return Solution(x, "highs")
+        logger.info("HiGHS (%s) answered the %s %.3g outside a constraint; retrying", method,
+                    what, worst)
+    if not np.isfinite(worst):
         raise SolverError(f"HiGHS could not solve the {what}: {result.message}")
-    x = np.clip(result.x, lp.lower, lp.upper)
-    worst = violation(lp, x)
-    if worst > FEASIBILITY_TOLERANCE:
-        raise SolverError(
-            f"HiGHS's answer to the {what} violates a constraint by {worst:.3g} (scaled), more "
-            f"than the {FEASIBILITY_TOLERANCE:g} accepted"
-        )
-    return Solution(x, "highs")
+    raise SolverError(
+        f"HiGHS's answer to the {what} violates a constraint by {worst:.3g} (scaled), more "
+        f"than the {FEASIBILITY_TOLERANCE:g} accepted"
+    )
 
 
 class DaqpLinearProgram:
