@@ -15,13 +15,13 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
-DEMO_STANCE := left_hand=6,right_hand=6,left_foot=2,right_foot=2
-
+# The main job: plan a climb of the default caged ladder, then replay the plan in PyBullet.
+# The replay exits 1 when the robot does not complete the climb in physics (make reports it and
+# goes on: see the README's Replay section for where planned climbs fail today).
 demo: $(STAMP)
-	$(BIN)/rung check examples/ladder_four_point.json
 	mkdir -p out
-	$(BIN)/rung pose --stance "$(DEMO_STANCE)" --candidates 2 --out out/demo_pose.json
-	$(BIN)/rung hold --pose out/demo_pose.json --seconds 1 --plot out/demo_hold.png
+	$(BIN)/rung plan --to-rung 4 --out out/demo_plan.json
+	-$(BIN)/rung replay out/demo_plan.json --plot out/demo_replay.png
 
 test: $(STAMP)
 	$(BIN)/ruff check .
