@@ -68,7 +68,7 @@ def build_plan(
             limb=move.limb, from_stance=index, to_stance=index + 1,
             segments=(first, len(segments) - 1) if len(segments) > first else None,
             planning_time=move.planning_time, status="planned",
-            min_strength_ratio=worst_ratio, min_clearance=least_clearance,
+            max_strength_ratio=worst_ratio, min_clearance=least_clearance,
         ))
     if isinstance(climb.failure, MoveFailure):
         moves.append(PlanMove(

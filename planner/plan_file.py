@@ -426,8 +426,8 @@ class PlanMove:
         planning_time: Wall time spent planning it [s].
         status: ``planned`` or ``failed``.
         reason: Why it failed ("" when planned).
-        min_strength_ratio: Largest ``lp`` strength ratio over its waypoints [-] (the least
-            margin; named for the quantity the summary reports); None without waypoints.
+        max_strength_ratio: Largest ``lp`` strength ratio over its waypoints [-] (the least
+            margin); None without waypoints.
         min_clearance: Smallest clearance over its waypoints [m]; None without waypoints.
     """
 
@@ -438,7 +438,7 @@ class PlanMove:
     planning_time: float
     status: str = "planned"
     reason: str = ""
-    min_strength_ratio: float | None = None
+    max_strength_ratio: float | None = None
     min_clearance: float | None = None
 
     def __post_init__(self) -> None:
@@ -462,8 +462,8 @@ class PlanMove:
             "planning_time": self.planning_time,
             "status": self.status,
             "reason": self.reason,
-            "min_strength_ratio": None if self.min_strength_ratio is None
-            else _json_number(self.min_strength_ratio),
+            "max_strength_ratio": None if self.max_strength_ratio is None
+            else _json_number(self.max_strength_ratio),
             "min_clearance": self.min_clearance,
         }
 
@@ -471,14 +471,14 @@ class PlanMove:
     def from_dict(cls, data, path: str) -> PlanMove:
         data = _mapping(path, data)
         _keys(path, data, ("limb", "from_stance", "to_stance", "segments", "planning_time"),
-              ("status", "reason", "min_strength_ratio", "min_clearance"))
+              ("status", "reason", "max_strength_ratio", "min_clearance"))
         segments = data["segments"]
         if segments is not None:
             if (not isinstance(segments, list) or len(segments) != 2
                     or not all(isinstance(v, int) and not isinstance(v, bool) for v in segments)):
                 raise _fail(f"{path}.segments", segments, "null or [first, last] indices")
             segments = tuple(segments)
-        ratio = data.get("min_strength_ratio")
+        ratio = data.get("max_strength_ratio")
         clearance = data.get("min_clearance")
         try:
             return cls(
@@ -490,8 +490,8 @@ class PlanMove:
                                       minimum=0.0),
                 status=data.get("status", "planned"),
                 reason=str(data.get("reason", "")),
-                min_strength_ratio=None if ratio is None else _number(
-                    f"{path}.min_strength_ratio", ratio, minimum=0.0, allow_inf=True),
+                max_strength_ratio=None if ratio is None else _number(
+                    f"{path}.max_strength_ratio", ratio, minimum=0.0, allow_inf=True),
                 min_clearance=None if clearance is None else _number(
                     f"{path}.min_clearance", clearance),
             )

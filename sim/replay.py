@@ -661,8 +661,9 @@ class _Runner:
         segment = self.plan.segments[phase.segment]
         move = self._move_of_segment().get(phase.segment)
         limb = segment.moving_limb or "no limb"
-        text = f"segment {phase.segment} ({segment.kind} of {limb}"
-        text += f", move {move})" if move is not None else ")"
+        # numbered from 1, as rung plan and the viewer number them
+        text = f"segment {phase.segment + 1} ({segment.kind} of {limb}"
+        text += f", move {move + 1})" if move is not None else ")"
         return text if phase.name == "track" else f"{text}, {phase.name} phase"
 
     def _result(self, samples, failure, predictions, grip, wall, simulated, steps):

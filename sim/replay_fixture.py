@@ -253,7 +253,7 @@ def foot_move_plan(move: FixtureMove | None = None, *, scene_name: str = "ladder
     clearances = [w.clearance for s in segments for w in s.waypoints]
     plan_move = PlanMove(limb=move.limb, from_stance=0, to_stance=1,
                          segments=(0, len(segments) - 1), planning_time=0.0,
-                         min_strength_ratio=max(ratios), min_clearance=min(clearances))
+                         max_strength_ratio=max(ratios), min_clearance=min(clearances))
     return Plan(
         scene=scene_name,
         overrides=tuple(overrides),

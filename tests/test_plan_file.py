@@ -43,7 +43,7 @@ def _plan() -> Plan:
                       effector_limits={"left_foot": 1141.5},
                       waypoints=(_waypoint(0.0), _waypoint(0.5, 0.01)))
     move = PlanMove(limb="left_foot", from_stance=0, to_stance=1, segments=(0, 0),
-                    planning_time=0.3, min_strength_ratio=0.5, min_clearance=0.01)
+                    planning_time=0.3, max_strength_ratio=0.5, min_clearance=0.01)
     return Plan(scene="ladder_caged", overrides=("ladder.rung_spacing=0.3",),
                 parameters={"ladder": {"rung_spacing": 0.3}}, mass=58.2, joint_names=JOINTS,
                 stances=(start, end), segments=(segment,), moves=(move,))

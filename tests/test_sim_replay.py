@@ -368,7 +368,7 @@ def test_cut_grip_fails_where_lp_says_it_must(wet_foot_move):
     assert cut.moves[0].predicted_ratio_at_torque > 1.0
     assert cut.moves[0].predicted_ratio_at_torque == pytest.approx(
         _independent_move_ratio(plan, 0, grip), rel=1e-6)
-    assert f"move {failure.move}" in cut.reason
+    assert f"move {failure.move + 1}" in cut.reason
     nominal = replay(None, plan)
     assert nominal.completed, nominal.reason
 

@@ -165,7 +165,7 @@ def run(*, repeats: int) -> None:
                 outcome.reason[:70])
         counts = {True: [0, 0], False: [0, 0]}  # margin ok -> [moves, completed]
         for index_move in range(len(outcome.moves)):
-            status.print(f"replay bench: {label} move {index_move} alone")
+            status.print(f"replay bench: {label} move {index_move + 1} alone")
             alone = replay(variant, move_plan(plan, index_move), settings=settings)
             move = alone.moves[0]
             moves_total += 1
@@ -174,7 +174,7 @@ def run(*, repeats: int) -> None:
             counts[margin_ok][0] += 1
             counts[margin_ok][1] += alone.completed
             if not alone.completed:
-                add_row(failures, label, index_move, move.limb or "-",
+                add_row(failures, label, index_move + 1, move.limb or "-",
                         _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
                         _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio),
                         alone.reason[:100])

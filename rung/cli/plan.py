@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         target = (str(stances[move.to_stance].hold_of(move.limb))
                   if move.to_stance is not None else "-")
         add_row(summary, str(index + 1), move.limb, target, move.status,
-                _number(move.planning_time, digits=1), _number(move.min_strength_ratio),
+                _number(move.planning_time, digits=1), _number(move.max_strength_ratio),
                 _number(move.min_clearance, 1000.0, 1))
     console.print(summary)
     console.print(f"wrote {out}")

@@ -42,8 +42,9 @@ def add_parser(subparsers) -> None:
         help="finger joint torque limit [N m], > 0 (default: the robot file's)",
     )
     parser.add_argument(
-        "--move", type=int, default=None, metavar="INDEX",
-        help="replay only this move (0 = the first), from its own start",
+        "--move", type=int, default=None, metavar="NUMBER",
+        help="replay only this move (1 = the first, as rung plan numbers them), from its own "
+             "start",
     )
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
@@ -81,7 +82,14 @@ def run(args: argparse.Namespace) -> int:
     from sim.replay import move_plan, replay, scene_of_plan
 
     if args.move is not None:
-        plan = move_plan(plan, args.move)
+        from rung.cli.common import CommandLineError
+        from sim.replay import plan_moves
+
+        count = len(plan_moves(plan))
+        if not 1 <= args.move <= count:
+            raise CommandLineError(f"--move = {args.move}: expected a move number 1..{count} "
+                                   "(as rung plan numbers them)")
+        plan = move_plan(plan, args.move - 1)
 
     if args.scene is None:
         scene = scene_of_plan(plan)
@@ -142,7 +150,8 @@ def print_summary(result, plan) -> None:
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
-        add_row(moves, move.index, move.limb or "-", f"{move.segments[0]}-{move.segments[1]}",
+        add_row(moves, move.index + 1, move.limb or "-",
+                f"{move.segments[0] + 1}-{move.segments[1] + 1}",
                 move.status, _ratio(move.predicted_ratio),
                 _ratio(move.predicted_ratio_at_torque),
                 _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio), failure)
@@ -157,8 +166,8 @@ def print_summary(result, plan) -> None:
                "base error [mm]"),
     )
     for s in result.segments:
-        add_row(segments, s.index, s.kind, s.moving_limb or "-",
-                "-" if s.move is None else s.move, s.status,
+        add_row(segments, s.index + 1, s.kind, s.moving_limb or "-",
+                "-" if s.move is None else s.move + 1, s.status,
                 "-" if s.start is None else f"{s.start:.2f}",
                 "-" if s.end is None else f"{s.end:.2f}", _ratio(s.predicted_ratio),
                 _ratio(s.predicted_ratio_at_torque), _ratio(s.predicted_ratio_low_friction),
