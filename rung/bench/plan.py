@@ -144,6 +144,8 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from scenes import FEET, HANDS
+
     console = Console()
     err = Console(stderr=True)
     numbers = micro()
@@ -177,8 +179,8 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
         mine = [r for r in rows if r["goal"] == goal]
         planned = [r for r in mine if r["success"]]
         moves = [m for r in mine for m in r["moves"]]
-        feet = [m["time"] for m in moves if m["success"] and m["limb"].endswith("foot")]
-        hands = [m["time"] for m in moves if m["success"] and m["limb"].endswith("hand")]
+        feet = [m["time"] for m in moves if m["success"] and m["limb"] in FEET]
+        hands = [m["time"] for m in moves if m["success"] and m["limb"] in HANDS]
         summary.add_row(
             f"feet on rung {goal}", f"{len(planned)}/{len(mine)}",
             f"{sum(r['valid'] for r in planned)}/{len(planned)}",

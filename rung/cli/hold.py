@@ -27,7 +27,8 @@ def add_parser(subparsers) -> None:
         help="simulate holding a pose in PyBullet",
         description=(
             "Start pinned in the pose, close the holding hands' fingers, release the base and "
-            "report held (base within 5 cm after the hold time, no hold lost) or fell, when and "
+            "report held (base within 5 cm after the hold time, no hold lost, no pad slipped 2 cm) "
+            "or fell, when and "
             "why, with the online lp strength ratio of the engine's contacts. Exit status 0 "
             "held, 1 fell, 2 bad input, 3 a simulation failure."
         ),
