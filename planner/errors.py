@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-try:  # the shared bad-input marker of every layer (stability.errors), once it exists
-    from stability.errors import InputError as _InputBase
-except ImportError:  # pragma: no cover - older stability without the shared marker
-    _InputBase = ValueError
+from stability.errors import FieldError, field_message
 
 
 class PlannerError(Exception):
     """Base class of the planner package's errors."""
 
 
-class PlannerInputError(PlannerError, _InputBase):
-    """An input to the planner (a name, a value, a file field) is invalid.
+class PlannerInputError(PlannerError, FieldError):
+    """An input to the planner (a name, a value, a file field) is invalid, worded and carrying
+    ``field``, ``value`` and ``expected`` like every field error
+    (:class:`stability.errors.FieldError`); ``detail`` adds a note in brackets.
 
     Attributes:
         field: The input's name or path (``segments[2].waypoints[0].q``).
@@ -21,15 +20,20 @@ class PlannerInputError(PlannerError, _InputBase):
         expected: What was expected, in words.
     """
 
-    def __init__(self, field: str, value, expected: str, *, detail: str = "") -> None:
-        shown = _shorten(value)
-        message = f"{field} = {shown}: expected {expected}"
+    def __init__(self, field: str, value, expected: str, *, detail: str = "",
+                 source: str | None = None) -> None:
+        super().__init__(field, value, expected, source=source)
+        self.detail = detail
         if detail:
-            message += f" ({detail})"
-        super().__init__(message)
-        self.field = field
-        self.value = value
-        self.expected = expected
+            self.args = (f"{field_message(field, value, expected, source)} ({detail})",)
+
+    def __reduce__(self):  # picklable with its detail
+        return (_rebuild, (type(self), self.field, self.value, self.expected, self.detail,
+                           self.source))
+
+
+def _rebuild(cls, field, value, expected, detail, source):
+    return cls(field, value, expected, detail=detail, source=source)
 
 
 class UnknownPlannerError(PlannerInputError):
@@ -40,7 +44,3 @@ class PlanFileError(PlannerInputError):
     """A plan file (``rung.plan/1``) is unreadable or a field of it is malformed; ``field``
     is the path of the field inside the file."""
 
-
-def _shorten(value, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
