@@ -83,7 +83,7 @@ class AccuracyConfig:
         for name in ("flat_trials", "ladder_trials", "candidates"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise SimInputError(f"AccuracyConfig.{name} must be an integer >= 0, got {value!r}")
+                raise SimInputError.for_field(f"AccuracyConfig.{name}", value, "an integer >= 0")
         for name in (
             "lean_range",
             "arms_range",
@@ -95,12 +95,12 @@ class AccuracyConfig:
         ):
             low, high = getattr(self, name)
             if not (math.isfinite(low) and math.isfinite(high) and low <= high):
-                raise SimInputError(
-                    f"AccuracyConfig.{name} must be (low, high) with low <= high, got "
-                    f"{getattr(self, name)!r}"
-                )
+                raise SimInputError.for_field(f"AccuracyConfig.{name}", getattr(self, name),
+                                              "(low, high) with low <= high")
         if self.grip_range[0] <= 0 or self.friction_range[0] < 0:
-            raise SimInputError("AccuracyConfig: grip must be > 0 and friction >= 0")
+            raise SimInputError.for_field("AccuracyConfig.grip_range, friction_range",
+                                          (self.grip_range, self.friction_range),
+                                          "grip > 0 and friction >= 0")
         unknown = set(self.ladders) - {"caged", "open"}
         if unknown or not self.ladders:
             raise SimInputError(

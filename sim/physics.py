@@ -14,7 +14,7 @@ import pybullet
 
 from scenes import GRAVITY, Scene
 from scenes.pybullet_loader import PybulletScene, contact_friction, link_poses, load_pybullet
-from sim.errors import SimError
+from sim.errors import SimError, SimInputError
 from sim.limits import grip_scale
 from sim.settings import SimSettings
 
@@ -101,9 +101,10 @@ class Simulation:
         if self.external_force is not None and (
             self.external_force.shape != (3,) or not np.all(np.isfinite(self.external_force))
         ):
-            raise SimError(f"external_force must be 3 finite numbers [N], got {external_force!r}")
+            raise SimInputError.for_field("external_force", external_force, "3 finite numbers [N]")
         if gui and client is not None:
-            raise SimError("gui=True opens its own client; pass client=None with it")
+            raise SimInputError.for_field(
+                "client", client, "None with gui=True (the GUI opens its own client)")
         q = scene.robot.check_configuration(q)
         if client is None and gui:
             client = pybullet.connect(pybullet.GUI)

@@ -37,7 +37,7 @@ def check_workers(workers: int | None) -> int:
     if workers is None:
         return default_workers()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise SimInputError(f"workers must be an integer >= 1, got {workers!r}")
+        raise SimInputError.for_field("workers", workers, "an integer >= 1")
     return workers
 
 

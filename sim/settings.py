@@ -57,24 +57,21 @@ class SimSettings:
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise SimInputError(f"SimSettings.{name} must be a number > 0, got {value!r}")
+                raise SimInputError.for_field(f"SimSettings.{name}", value, "a number > 0")
         if (
             isinstance(self.finger_squeeze, bool)
             or not isinstance(self.finger_squeeze, (int, float))
             or self.finger_squeeze < 0
         ):
-            raise SimInputError(
-                f"SimSettings.finger_squeeze must be >= 0, got {self.finger_squeeze!r}"
-            )
+            raise SimInputError.for_field("SimSettings.finger_squeeze", self.finger_squeeze,
+                                          "a number >= 0 [rad]")
         for name in ("solver_iterations", "sample_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise SimInputError(f"SimSettings.{name} must be an integer >= 1, got {value!r}")
+                raise SimInputError.for_field(f"SimSettings.{name}", value, "an integer >= 1")
         if self.fall_limit < self.drift_limit:
-            raise SimInputError(
-                f"SimSettings.fall_limit ({self.fall_limit}) must be >= drift_limit "
-                f"({self.drift_limit})"
-            )
+            raise SimInputError.for_field("SimSettings.fall_limit", self.fall_limit,
+                                          f"at least drift_limit ({self.drift_limit} m)")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -88,23 +88,23 @@ class Table4Config:
             or not isinstance(self.candidates, int)
             or (self.candidates < 1)
         ):
-            raise SimInputError(f"Table4Config.candidates must be >= 1, got {self.candidates!r}")
+            raise SimInputError.for_field("Table4Config.candidates", self.candidates,
+                                          "an integer >= 1")
         if not self.loads or any(len(load) != 3 for load in self.loads):
-            raise SimInputError(f"Table4Config.loads must be (x, y, z) triples, got {self.loads!r}")
+            raise SimInputError.for_field("Table4Config.loads", self.loads, "(x, y, z) triples")
         grid = self.torque_grid
         if len(grid) < 2 or grid[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(grid)):
-            raise SimInputError(
-                f"Table4Config.torque_grid must ascend from 0, got {self.torque_grid!r}"
-            )
+            raise SimInputError.for_field("Table4Config.torque_grid", self.torque_grid,
+                                          "torques ascending from 0 [N m]")
         for name in ("prediction_range",):
             low, high = getattr(self, name)
             if not 0 < low < high:
-                raise SimInputError(
-                    f"Table4Config.{name} must be 0 < low < high, got {getattr(self, name)!r}"
-                )
+                raise SimInputError.for_field(f"Table4Config.{name}", getattr(self, name),
+                                              "(low, high) with 0 < low < high")
         for name in ("tolerance", "prediction_tolerance", "hold_time"):
             if not getattr(self, name) > 0:
-                raise SimInputError(f"Table4Config.{name} must be > 0, got {getattr(self, name)!r}")
+                raise SimInputError.for_field(f"Table4Config.{name}", getattr(self, name),
+                                              "a number > 0")
 
     @classmethod
     def quick(cls) -> Table4Config:

@@ -63,22 +63,20 @@ class ContactSet:
         stance (a swinging limb has a limit but no contact) opts in with it.
         """
         if isinstance(contacts, Contact):
-            raise StabilityInputError("contacts must be a sequence of Contact, got one Contact")
+            raise StabilityInputError.for_field("contacts", contacts,
+                                                "a sequence of Contact, not one")
         try:
             contacts = tuple(contacts)
         except TypeError as error:
-            raise StabilityInputError(
-                f"contacts must be a sequence of Contact, got {type(contacts).__name__}"
-            ) from error
+            raise StabilityInputError.for_field("contacts", contacts,
+                                                "a sequence of Contact") from error
         if not contacts:
-            raise StabilityInputError("contacts must hold at least one Contact, got none")
+            raise StabilityInputError.for_field("contacts", [], "at least one Contact")
         index_of: dict[str, int] = {}
         for index, contact in enumerate(contacts):
             if not isinstance(contact, Contact):
-                raise StabilityInputError(
-                    f"contacts[{index}] must be a stability.Contact, "
-                    f"got {type(contact).__name__}"
-                )
+                raise StabilityInputError.for_field(f"contacts[{index}]", contact,
+                                                    "a stability.Contact")
             index_of.setdefault(contact.effector, len(index_of))
         edges = check_edges(edges)
         effectors = tuple(index_of)
@@ -147,9 +145,8 @@ def _check_effector_limits(
     limits = {}
     for name, cap in effector_limits.items():
         if not isinstance(name, str):
-            raise StabilityInputError(
-                f"effector_limits keys must be effector names (str), got {name!r}"
-            )
+            raise StabilityInputError.for_field("effector_limits", name,
+                                                "keys that are effector names (str)")
         cap = positive(f"effector_limits[{name!r}]", cap)
         if name in effectors:
             limits[name] = cap

@@ -313,7 +313,7 @@ class ForceLimitedProblem:
 
     def _prepare(self, load: float) -> None:
         if not (math.isfinite(load) and load > 0.0):
-            raise StabilityInputError(f"load must be a finite number > 0 [N], got {load!r}")
+            raise StabilityInputError.for_field("load", load, "a finite number > 0 [N]")
         cs = self.contact_set
         n = len(cs)
         self._load = load
@@ -427,9 +427,8 @@ class ForceLimitedProblem:
     def _scaled(self, wrench) -> np.ndarray:
         wrench = np.asarray(wrench, dtype=float)
         if wrench.shape != (6,) or not all(map(math.isfinite, wrench.tolist())):
-            raise StabilityInputError(
-                f"wrench must be 6 finite numbers [N, N m], got {wrench.tolist()}"
-            )
+            raise StabilityInputError.for_field("wrench", wrench.tolist(),
+                                                "6 finite numbers [N, N m]")
         if self._load is None:
             force = float(np.linalg.norm(wrench[:3]))
             moment = float(np.linalg.norm(wrench[3:])) / self._length_scale
@@ -516,7 +515,8 @@ class ForceLimitedProblem:
         if not len(wrenches):
             return []
         if not np.all(np.isfinite(wrenches)):
-            raise StabilityInputError("wrenches must be finite")
+            raise StabilityInputError.for_field("wrenches", wrenches.tolist(),
+                                                "finite numbers [N, N m]")
         self._scaled(wrenches[0])  # sets the load scale from the first when none was given
         scaled = wrenches / self._scale
         return [self._solve_scaled(b) for b in scaled]

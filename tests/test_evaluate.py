@@ -303,8 +303,8 @@ def test_unknown_method_lists_the_valid_ones():
         ({"effector_limits": [1.0]}, "effector_limits must map effector names"),
         ({"effector_limits": {"left_hnd": 50.0}}, "did you mean 'left_hand'"),
         ({"external_wrench": [0, 0, 0]}, r"external_wrench.*shape \(6,\)"),
-        ({"contacts": []}, "contacts must hold at least one Contact"),
-        ({"contacts": ["foot"]}, r"contacts\[0\] must be a stability.Contact"),
+        ({"contacts": []}, r"contacts = \[\]: expected at least one Contact"),
+        ({"contacts": ["foot"]}, r"contacts\[0\] = 'foot': expected a stability.Contact"),
     ],
 )
 def test_bad_inputs_are_named(kwargs, message):
