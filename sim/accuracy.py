@@ -103,9 +103,8 @@ class AccuracyConfig:
                                           "grip > 0 and friction >= 0")
         unknown = set(self.ladders) - {"caged", "open"}
         if unknown or not self.ladders:
-            raise SimInputError(
-                f"AccuracyConfig.ladders must name 'caged' and/or 'open', got {self.ladders!r}"
-            )
+            raise SimInputError.for_field("AccuracyConfig.ladders", self.ladders,
+                                          "'caged' and/or 'open'")
 
     @classmethod
     def quick(cls) -> AccuracyConfig:

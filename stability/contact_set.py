@@ -138,10 +138,8 @@ def _check_effector_limits(
     if effector_limits is None:
         return {}
     if not isinstance(effector_limits, Mapping):
-        raise StabilityInputError(
-            "effector_limits must map effector names to caps [N], "
-            f"got {type(effector_limits).__name__}"
-        )
+        raise StabilityInputError.for_field("effector_limits", effector_limits,
+                                            "a mapping of effector names to caps [N]")
     limits = {}
     for name, cap in effector_limits.items():
         if not isinstance(name, str):

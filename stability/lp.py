@@ -509,9 +509,8 @@ class ForceLimitedProblem:
         answer passes the same checks as :meth:`solve`."""
         wrenches = np.asarray(wrenches, dtype=float)
         if wrenches.ndim != 2 or wrenches.shape[1] != 6:
-            raise StabilityInputError(
-                f"wrenches must have shape (k, 6), got {wrenches.shape}"
-            )
+            raise StabilityInputError.for_field("wrenches.shape", wrenches.shape,
+                                                "(k, 6) [N, N m]")
         if not len(wrenches):
             return []
         if not np.all(np.isfinite(wrenches)):
