@@ -65,3 +65,35 @@ def stand_on_rung():
         return q
 
     return make
+
+
+# -- the viewer's tests (test_web_app, test_web_browser) -------------------------------------
+
+
+@pytest.fixture(scope="module")
+def solver(caged_scene):
+    """A StanceSolver of the caged scene, one per module (modules may define their own)."""
+    from ik import StanceSolver
+
+    return StanceSolver(caged_scene)
+
+
+@pytest.fixture(scope="module")
+def plan_file(caged_scene, solver, tmp_path_factory):
+    """The hand-built test plan (tests/web_plan_fixture.py) saved as a rung.plan/1 file."""
+    from planner import save_plan
+    from tests.web_plan_fixture import fixture_plan
+
+    path = tmp_path_factory.mktemp("plan") / "fixture_plan.json"
+    save_plan(fixture_plan(caged_scene, solver), path)
+    return path
+
+
+@pytest.fixture()
+def server():
+    """A viser server on a free loopback port, stopped after the test."""
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()

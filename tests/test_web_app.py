@@ -14,10 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import load_plan, save_plan
+from planner import load_plan
 from scenes import GRAVITY
 from stability import evaluate
-from tests.web_plan_fixture import fixture_plan
 from web.contact_view import force_segments, pyramid_segments
 from web.errors import PortInUseError, ViewerInputError
 from web.evaluation import MethodVerdict, SupportModel
@@ -28,32 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def solver(caged_scene):
-    from ik import StanceSolver
-
-    return StanceSolver(caged_scene)
-
-
-@pytest.fixture(scope="module")
 def candidates(caged_scene, solver):
     stance = caged_scene.parse_stance("left_hand=6,right_hand=6,left_foot=2,right_foot=2")
     return solver.candidates(stance, 3)
-
-
-@pytest.fixture(scope="module")
-def plan_file(caged_scene, solver, tmp_path_factory):
-    path = tmp_path_factory.mktemp("plan") / "fixture_plan.json"
-    save_plan(fixture_plan(caged_scene, solver), path)
-    return path
-
-
-@pytest.fixture()
-def server():
-    import viser
-
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield server
-    server.stop()
 
 
 # -- evaluation ------------------------------------------------------------------------------

@@ -19,9 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import load_plan, save_plan
+from planner import load_plan
 from tests.web_browser import browser_page, chromium_binary
-from tests.web_plan_fixture import fixture_plan
 
 pytestmark = [
     pytest.mark.slow,
@@ -31,29 +30,6 @@ pytestmark = [
 ROOT = Path(__file__).resolve().parents[1]
 #: Longest wait for the page or a change in it [ms] (software rendering is slow).
 TIMEOUT = 60_000
-
-
-@pytest.fixture(scope="module")
-def solver(caged_scene):
-    from ik import StanceSolver
-
-    return StanceSolver(caged_scene)
-
-
-@pytest.fixture(scope="module")
-def plan_file(caged_scene, solver, tmp_path_factory):
-    path = tmp_path_factory.mktemp("plan") / "fixture_plan.json"
-    save_plan(fixture_plan(caged_scene, solver), path)
-    return path
-
-
-@pytest.fixture()
-def server():
-    import viser
-
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield server
-    server.stop()
 
 
 def _url(server) -> str:
