@@ -105,6 +105,10 @@ class MotionOptions:
             count (or at ``time_limit``, whichever comes first), so a seed gives the same
             motion however busy the machine is, unless the time limit ends it first.
         delta: Step of the projected space's manifold traversal [-] (OMPL's default 0.05).
+        friction_scale: Share of each contact's friction coefficient a plan may rely on
+            [-]: every state must be stable with the coefficients times this (see
+            :class:`ValidityChecker`). Below 1 it is a safety factor against a controller
+            that does not realise the checker's force distribution.
     """
 
     planner: str = "RRTConnect"
@@ -113,6 +117,7 @@ class MotionOptions:
     padding: float = 0.3
     max_checks: int = 8000
     delta: float = 0.05
+    friction_scale: float = 1.0
 
     def __post_init__(self) -> None:
         get_planner(self.planner)
@@ -125,6 +130,10 @@ class MotionOptions:
                 math.isfinite(value) and value > 0
             ):
                 raise PlannerInputError(name, value, "a number > 0")
+        if isinstance(self.friction_scale, bool) or not isinstance(
+            self.friction_scale, (int, float)) or not 0.0 < self.friction_scale <= 1.0:
+            raise PlannerInputError("friction_scale", self.friction_scale,
+                                    "a factor in (0, 1] [-]")
         if not (isinstance(self.margin, (int, float)) and 0.0 <= self.margin < 0.1):
             raise PlannerInputError("margin", self.margin, "a collision margin in [0, 0.1) [m]")
 
@@ -202,7 +211,8 @@ class MotionPlanner:
         options = self.options
         start_q = scene.robot.check_configuration(start_q).copy()
         goal_q = scene.robot.check_configuration(goal_q).copy()
-        strict = ValidityChecker(scene, support, reference=start_q, whitelist=whitelist)
+        strict = ValidityChecker(scene, support, reference=start_q, whitelist=whitelist,
+                                 friction_scale=options.friction_scale)
 
         stats: dict = {}
 
@@ -231,7 +241,7 @@ class MotionPlanner:
                      0.9 * strict.clearance(goal_q))
         margin = max(margin, 0.0)
         checker = ValidityChecker(scene, support, reference=start_q, margin=margin,
-                                  whitelist=whitelist)
+                                  whitelist=whitelist, friction_scale=options.friction_scale)
         if np.allclose(start_x, goal_x, atol=1e-9):
             return MotionResult(True, None, "", None, (start_q,), time.perf_counter() - began,
                                 margin, 0)

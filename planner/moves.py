@@ -213,6 +213,8 @@ class MovePlanner:
             raise PlannerInputError("options", self.options, "a MoveOptions")
         self.solver = solver or StanceSolver(scene)
         self.motion = MotionPlanner(scene, self.options.motion)
+        #: Share of the friction every checked state may rely on (the motions' option).
+        self._friction = self.options.motion.friction_scale
         from ik import LadderFrame
 
         self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
@@ -244,7 +246,7 @@ class MovePlanner:
         attempts = 0
         last: MoveFailure | None = None
         try:
-            three = ValidityChecker(scene, support, reference=q)
+            three = ValidityChecker(scene, support, reference=q, friction_scale=self._friction)
         except Exception as error:  # contacts could not be extracted at q
             failure = MoveFailure(limb, str(stance), str(target), "goal", "invalid",
                                   f"the support of the move cannot be built at the current "
@@ -294,7 +296,8 @@ class MovePlanner:
     def _goal(self, q, target, spec, three, limb, stance) -> np.ndarray:
         support = stance.with_hold(limb, None)
         arrived = ValidityChecker(self.scene, support, reference=q,
-                                  whitelist=Stance(**{limb: target.hold_of(limb)}))
+                                  whitelist=Stance(**{limb: target.hold_of(limb)}),
+                                  friction_scale=self._friction)
         # warm start from the current configuration first, the IK's own seed second (the
         # holds' targets are the same, and the goal is snapped onto the current holds);
         # without the balance region last: the goal must still be stable on the three holds
@@ -352,7 +355,7 @@ class MovePlanner:
         if three.com_distance(com) <= -self.options.balance_inside:
             return None
         balanced = None
-        four = ValidityChecker(self.scene, stance, reference=q)
+        four = ValidityChecker(self.scene, stance, reference=q, friction_scale=self._friction)
         solution = self.solver.solve(stance, seed_q=q, spec=spec, balance=three.region)
         candidates = []
         if solution.success or self._near_miss(solution):
@@ -385,7 +388,8 @@ class MovePlanner:
                              f"after the shift the CoM is still {1000 * distance:.1f} mm "
                              f"outside the region of {stance.with_hold(limb, None)}",
                              com_distance=distance)
-        checker = ValidityChecker(self.scene, stance, reference=q)
+        checker = ValidityChecker(self.scene, stance, reference=q,
+                                  friction_scale=self._friction)
         return PlannedSegment("shift", None, stance, None, result.path, checker)
 
     def _onto(self, q, stance, holds_q) -> np.ndarray | None:
@@ -444,7 +448,8 @@ class MovePlanner:
         scene = self.scene
         hold = holding.hold_of(limb)
         whitelist = Stance(**{limb: hold})
-        checker = ValidityChecker(scene, support, reference=q, whitelist=whitelist)
+        checker = ValidityChecker(scene, support, reference=q, whitelist=whitelist,
+                                  friction_scale=self._friction)
         source, target = (holding, other) if kind == "lift" else (other, holding)
         reason = checker.explain(q)
         if reason is not None:
@@ -500,7 +505,7 @@ class MovePlanner:
         # check (its hold no longer whitelisted): as far as it stays valid, up to
         # hand_retreat (the swing's planner does the rest)
         if limb in ("left_hand", "right_hand") and self.options.hand_retreat > 0.0:
-            strict = ValidityChecker(scene, support, reference=q)
+            strict = ValidityChecker(scene, support, reference=q, friction_scale=self._friction)
             for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0):
                 back = -self._forward * self.options.hand_retreat * fraction
                 try:
@@ -590,7 +595,8 @@ class MovePlanner:
                     detail=result.detail)
                 return None
             path += list(result.path if not path else result.path[1:])
-        checker = ValidityChecker(self.scene, support, reference=start)
+        checker = ValidityChecker(self.scene, support, reference=start,
+                                  friction_scale=self._friction)
         return PlannedSegment("swing", limb, support, None, tuple(path), checker)
 
     def _via(self, start, goal, support, limb) -> np.ndarray | None:
@@ -603,7 +609,8 @@ class MovePlanner:
         layout = StateLayout(scene, start)
         limbs = [name for name, _ in support.items()]
         kinematics = HoldKinematics(scene, layout, limbs + [limb], start)
-        strict = ValidityChecker(scene, support, reference=start)
+        strict = ValidityChecker(scene, support, reference=start,
+                                 friction_scale=self._friction)
         middle = pin.SE3.Interpolate(pin.SE3(T_start), pin.SE3(T_goal), 0.5)
         x_start, x_goal = layout.from_configuration(start), layout.from_configuration(goal)
         model = scene.model

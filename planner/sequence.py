@@ -27,7 +27,6 @@ import numpy as np
 
 from planner.errors import PlannerError, PlannerInputError
 from planner.moves import MoveFailure, MoveOptions, MovePlanner, MoveResult
-from planner.validity import ValidityChecker
 from scenes import OnGround, OnRung, Scene, Stance
 
 logger = logging.getLogger(__name__)
@@ -405,8 +404,3 @@ class ClimbPlanner:
             "at most a rung apart)")
         return ClimbResult(False, start_stance, start_q, best[4], failure, evaluations,
                            time.perf_counter() - began)
-
-
-def start_checker(scene: Scene, stance: Stance, q: np.ndarray) -> ValidityChecker:
-    """The margin-0 checker of a four-point stance at ``q``."""
-    return ValidityChecker(scene, stance, reference=q)

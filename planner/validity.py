@@ -115,16 +115,20 @@ class StabilityReason(Reason):
         com_distance: Horizontal distance of the CoM outside the support's feasible CoM region
             [m] (<= 0 when inside it, as with a dynamic load; ``inf`` when the region is empty).
         com: The CoM, shape (3,) [m].
+        friction_scale: The checker's friction scale: both numbers are for every contact's
+            friction coefficient times this [-].
     """
 
     strength_ratio: float
     com_distance: float
     com: tuple[float, float, float]
+    friction_scale: float = 1.0
 
     def describe(self) -> str:
         where = ("the support holds no CoM" if math.isinf(self.com_distance)
                  else f"CoM {1000 * self.com_distance:.1f} mm outside the support's region")
-        return f"unstable: strength ratio {self.strength_ratio:.3f} > 1, {where}"
+        at = "" if self.friction_scale == 1.0 else f" at {self.friction_scale:g} mu"
+        return f"unstable{at}: strength ratio {self.strength_ratio:.3f} > 1, {where}"
 
 
 @dataclass(frozen=True)
@@ -157,7 +161,8 @@ class StateMetrics:
 
     Attributes:
         com: Centre of mass, shape (3,) [m].
-        strength_ratio: ``lp`` strength ratio of the support [-].
+        strength_ratio: ``lp`` strength ratio of the support with the contacts' own friction
+            coefficients [-].
         clearance: Signed distance of the nearest checked pair [m], at most
             :data:`CLEARANCE_HORIZON`.
         contacts: The support's contacts.
@@ -188,6 +193,9 @@ class ValidityChecker:
         external_wrench: External (force [N], moment about the CoM [N m]) on the robot, shape
             (6,); implies ``method="lp"``.
         com_acceleration: CoM acceleration [m/s^2], shape (3,); implies ``method="lp"``.
+        friction_scale: Stability is checked with every contact's friction coefficient
+            times this, in (0, 1] [-]: the share of the friction a plan may rely on. The
+            contacts and :meth:`metrics` keep the scene's coefficients.
 
     Not thread-safe: queries write the checker's pinocchio data.
 
@@ -207,6 +215,7 @@ class ValidityChecker:
         whitelist: Stance | None = None,
         external_wrench=None,
         com_acceleration=None,
+        friction_scale: float = 1.0,
     ) -> None:
         if method not in METHODS:
             raise PlannerInputError("method", method, f"one of {', '.join(METHODS)}")
@@ -218,6 +227,10 @@ class ValidityChecker:
             raise PlannerInputError("stance", stance, "a scenes.Stance")
         if not stance.items():
             raise PlannerInputError("stance", str(stance), "at least one holding limb")
+        if isinstance(friction_scale, bool) or not isinstance(friction_scale, (int, float)) or (
+            not 0.0 < friction_scale <= 1.0
+        ):
+            raise PlannerInputError("friction_scale", friction_scale, "a factor in (0, 1] [-]")
         if whitelist is not None and not isinstance(whitelist, Stance):
             raise PlannerInputError("whitelist", whitelist, "a scenes.Stance or None")
         self.scene = scene
@@ -254,10 +267,17 @@ class ValidityChecker:
         # stability: the support's contacts are fixed with the holds
         self.contacts = tuple(scene.contacts(self.reference, stance))
         self.effector_limits = scene.contact_limits(self.contacts)
-        self.contact_set = ContactSet.build(self.contacts, self.effector_limits,
+        self.friction_scale = float(friction_scale)
+        checked = self.contacts if self.friction_scale == 1.0 else tuple(
+            Contact(c.position, c.normal, c.mu * self.friction_scale, c.max_force, c.effector)
+            for c in self.contacts)
+        self.contact_set = ContactSet.build(checked, self.effector_limits,
                                             allow_unused_limits=True)
         self.problem = ForceLimitedProblem(self.contact_set)
-        self.region = com_region(self.contacts, self.mass, effector_limits=self.effector_limits,
+        self._own_friction = self.problem if self.friction_scale == 1.0 else (
+            ForceLimitedProblem(ContactSet.build(self.contacts, self.effector_limits,
+                                                 allow_unused_limits=True)))
+        self.region = com_region(checked, self.mass, effector_limits=self.effector_limits,
                                  allow_unused_limits=True)
         if self.region.polygon is not None and len(self.region.polygon.vertices) >= 3:
             polygon = self.region.polygon
@@ -316,9 +336,11 @@ class ValidityChecker:
             com, self.mass, reference=self.contact_set.reference,
             com_acceleration=self._com_acceleration, external_wrench=self._external_wrench)
 
-    def strength_ratio(self, com: np.ndarray) -> float:
-        """``lp`` strength ratio of the support at ``com`` [-] (the prepared problem)."""
-        return self.problem.solve(self._wrench(np.asarray(com, dtype=float))).strength_ratio
+    def strength_ratio(self, com: np.ndarray, *, checked: bool = True) -> float:
+        """``lp`` strength ratio of the support at ``com`` [-]: with the friction the checker
+        checks (``checked``), or with the contacts' own coefficients."""
+        problem = self.problem if checked else self._own_friction
+        return problem.solve(self._wrench(np.asarray(com, dtype=float))).strength_ratio
 
     def _stable(self, com: np.ndarray) -> bool:
         if self.method == "lp":
@@ -359,7 +381,7 @@ class ValidityChecker:
         com = self._com(q)
         if not self._stable(com):
             return StabilityReason(self.strength_ratio(com), self.com_distance(com),
-                                   tuple(float(v) for v in com))
+                                   tuple(float(v) for v in com), self.friction_scale)
         found = self._prepared.collisions(q, margin=self.margin)
         if found:
             worst = found[0]
@@ -377,7 +399,8 @@ class ValidityChecker:
         q = self.scene.robot.check_configuration(q)
         pin.forwardKinematics(self.model, self.data, q)
         com = self._com(q)
-        return StateMetrics(com, self.strength_ratio(com), self.clearance(q), self.contacts)
+        return StateMetrics(com, self.strength_ratio(com, checked=False), self.clearance(q),
+                            self.contacts)
 
 
 # -- OMPL ---------------------------------------------------------------------------------------

@@ -49,6 +49,23 @@ def test_bad_time_limit(capsys):
     assert "--time-limit" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("value", ["0", "1.2", "nan", "much"])
+def test_bad_friction_scale(capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--to-rung", "4", "--friction-scale", value, "--out", "p.json"])
+    assert info.value.code == 2
+    assert "--friction-scale" in capsys.readouterr().err
+
+
+def test_motion_options_refuse_a_bad_friction_share():
+    from planner import MotionOptions, PlannerInputError
+
+    for value in (0.0, -0.5, 1.01, float("nan"), "0.8", True):
+        with pytest.raises(PlannerInputError, match="friction_scale"):
+            MotionOptions(friction_scale=value)
+    assert MotionOptions(friction_scale=1.0).friction_scale == 1.0
+
+
 def test_validate_refuses_a_malformed_plan(tmp_path, capsys):
     path = tmp_path / "plan.json"
     path.write_text(json.dumps({"format": "rung.plan/1", "scene": {"name": "ladder_caged"}}))

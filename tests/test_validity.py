@@ -19,7 +19,7 @@ from planner.validity import (
     ValidityChecker,
     ompl_validity_checker,
 )
-from stability import evaluate
+from stability import Contact, evaluate
 
 FOUR = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
 THREE = "left_hand=6,right_hand=6,right_foot=2"
@@ -136,6 +136,40 @@ def test_margin_tightens_the_collision_check(caged_scene, pose):
     assert reason.distance == pytest.approx(clearance)
 
 
+def test_friction_scale_checks_stability_with_less_friction(caged_scene, pose):
+    """A scaled checker judges stability with every mu times the scale (checked against the
+    one-shot estimator on scaled contacts) and still reports the scene's own ratio."""
+    stance = caged_scene.parse_stance(THREE)
+    contacts = caged_scene.contacts(pose, stance)
+    limits = caged_scene.effector_limits(stance)
+    com = caged_scene.center_of_mass(pose)
+    full = evaluate(contacts, com, caged_scene.robot.mass, effector_limits=limits)
+    # the largest scale at which the pose is unstable: scales below it must reject it
+    scaled = {}
+    for scale in (1.0, 0.5, 0.25):
+        weaker = [Contact(c.position, c.normal, c.mu * scale, c.max_force, c.effector)
+                  for c in contacts]
+        scaled[scale] = evaluate(weaker, com, caged_scene.robot.mass,
+                                 effector_limits=limits).strength_ratio
+    assert scaled[1.0] == pytest.approx(full.strength_ratio)
+    assert scaled[0.25] > 1.0 >= scaled[1.0], scaled  # the case the test needs
+    for scale, ratio in scaled.items():
+        for method in ("region", "lp"):
+            checker = ValidityChecker(caged_scene, stance, reference=pose, method=method,
+                                      friction_scale=scale)
+            assert checker.strength_ratio(com) == pytest.approx(ratio, rel=1e-4)
+            assert checker.metrics(pose).strength_ratio == pytest.approx(
+                full.strength_ratio, rel=1e-4)
+            assert checker.contacts[0].mu == contacts[0].mu
+            reason = checker.explain(pose)
+            if ratio > 1.0 + 1e-6:
+                assert isinstance(reason, StabilityReason)
+                assert reason.friction_scale == scale
+                assert f"at {scale:g} mu" in reason.describe()
+            elif ratio < 1.0 - 1e-6:
+                assert not isinstance(reason, StabilityReason)
+
+
 def test_bad_arguments(caged_scene, pose):
     stance = caged_scene.parse_stance(FOUR)
     with pytest.raises(PlannerInputError, match="method = 'hull': expected one of region, lp"):
@@ -144,6 +178,9 @@ def test_bad_arguments(caged_scene, pose):
         ValidityChecker(caged_scene, stance, reference=pose, margin=-0.01)
     with pytest.raises(PlannerInputError, match="stance"):
         ValidityChecker(caged_scene, FOUR, reference=pose)
+    for scale in (0.0, 1.5, float("nan"), True):
+        with pytest.raises(PlannerInputError, match="friction_scale"):
+            ValidityChecker(caged_scene, stance, reference=pose, friction_scale=scale)
     with pytest.raises(PlannerInputError, match="checker"):
         ompl_validity_checker(object(), lambda s: s)
 

@@ -43,6 +43,13 @@ def add_parser(subparsers) -> None:
                              "the valid ones)")
     parser.add_argument("--time-limit", type=bounded_float(0.0, 600.0, unit="s"), default=10.0,
                         metavar="T", help="seconds per motion plan, in (0, 600] (default 10)")
+    parser.add_argument("--friction-scale", type=bounded_float(0.0, 1.0, unit=""),
+                        default=1.0, metavar="F",
+                        help="share of each contact's friction coefficient the plan may "
+                             "rely on, in (0, 1] (default 1): every state must be stable "
+                             "with mu times F, a reserve against a controller that does "
+                             "not realise lp's force distribution; the plan's ratios stay "
+                             "those at the scene's mu")
     parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=80, metavar="N",
                         help="moves the search may plan before it gives up (default 80)")
     parser.add_argument("--out", required=True, metavar="FILE",
@@ -89,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
     options = ClimbOptions(
         max_evaluations=args.max_moves,
         move=MoveOptions(motion=MotionOptions(planner=args.planner,
-                                              time_limit=args.time_limit)),
+                                              time_limit=args.time_limit,
+                                              friction_scale=args.friction_scale)),
     )
     if not args.verbose:
         # each goal IK is warm-started from a pose whose moving limb still touches its old
@@ -126,8 +134,11 @@ def run(args: argparse.Namespace) -> int:
     plan = build_plan(scene, climb, scene_name=args.scene, overrides=args.overrides)
     save_plan(plan, out)
     console = Console()
+    reserve = ("" if args.friction_scale == 1.0
+               else f", every state stable at {args.friction_scale:g} mu")
     summary = table(f"plan: {len(plan.moves)} moves, {plan.duration:.1f} s of motion, "
-                    f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)",
+                    f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)"
+                    f"{reserve}",
                     ["move", "limb", "to", "status", "plan [s]", "max ratio", "min clear [mm]"],
                     right=("move", "plan [s]", "max ratio", "min clear [mm]"))
     stances = climb.stances
