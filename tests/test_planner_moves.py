@@ -102,3 +102,37 @@ def test_one_move_plan_file_validates(caged_scene, tmp_path):
     assert report.valid, report.violations[:3]
     assert report.max_hold_error <= 1e-3
     assert report.max_strength_ratio <= 1.0
+
+
+@pytest.mark.slow
+def test_a_friction_reserve_holds_at_every_waypoint(caged_scene):
+    """Planned with friction_scale 0.2, every waypoint is stable with every mu times 0.2,
+    recomputed from q with the scene's contacts scaled; the same move planned without the
+    reserve is not (so the reserve is what makes it hold)."""
+    from planner import MotionOptions
+    from stability import Contact
+
+    scene = caged_scene
+    scale = 0.2
+    stance = scene.parse_stance(START)
+
+    def worst_ratio(friction_scale: float) -> float:
+        seed_ompl(7)
+        options = MoveOptions(motion=MotionOptions(friction_scale=friction_scale))
+        planner = MovePlanner(scene, options)
+        q = planner.solver.solve(stance).q
+        result = planner.plan(q, stance, "left_foot", OnRung(1))
+        assert result.success, result.failure and result.failure.describe()
+        worst = 0.0
+        for segment in result.segments:
+            limits = scene.effector_limits(segment.support)
+            for q in segment.path:
+                contacts = [Contact(c.position, c.normal, c.mu * scale, c.max_force,
+                                    c.effector) for c in scene.contacts(q, segment.support)]
+                verdict = evaluate(contacts, scene.center_of_mass(q), scene.robot.mass,
+                                   effector_limits=limits)
+                worst = max(worst, verdict.strength_ratio)
+        return worst
+
+    assert worst_ratio(scale) <= 1.0 + 1e-6
+    assert worst_ratio(1.0) > 1.0
