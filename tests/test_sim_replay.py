@@ -2,7 +2,7 @@
 
 Fast tests check the plan-against-scene refusals, bad input and the replay's timeline (finger
 pauses) on small synthetic plans. Slow tests replay the hand-built FIXTURE plan of
-``sim.replay_fixture`` (one foot move from IK stances; not a planner's output) and, when the
+``tests.replay_fixture`` (one foot move from IK stances; not a planner's output) and, when the
 climb planner runs, a one-move plan of ``planner``.
 """
 
@@ -279,7 +279,7 @@ CUT_TORQUE = 0.15
 @pytest.fixture(scope="module")
 def foot_move():
     """FIXTURE plan (hand-built, not planned): left foot rung 1 -> 2, hands on rung 5."""
-    from sim.replay_fixture import foot_move_plan
+    from tests.replay_fixture import foot_move_plan
 
     return foot_move_plan()
 
@@ -287,7 +287,7 @@ def foot_move():
 @pytest.fixture(scope="module")
 def wet_foot_move():
     """The same FIXTURE move on wet rungs (friction.rungs = 0.25), where the grip matters."""
-    from sim.replay_fixture import foot_move_plan
+    from tests.replay_fixture import foot_move_plan
 
     return foot_move_plan(overrides=("friction.rungs=0.25",))
 

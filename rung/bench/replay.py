@@ -1,9 +1,10 @@
 """``rung bench replay``: the replay's real-time factor, and planned climbs replayed in physics.
 
-1. Real-time factor at 1 ms steps: the FIXTURE foot move (``sim.replay_fixture``, one hand-built
-   move, not a planner's output) replayed in full, against the bare physics (the same pose
-   held with ``stepSimulation`` alone for as many steps): simulated seconds per wall second,
-   and the share of the replay's own work (servo targets, samples, online ``lp``).
+1. Real-time factor at 1 ms steps: the default caged ladder's climb from the ground to both
+   feet on rung 1 (two foot moves, planned by ``planner.ClimbPlanner``) replayed in full,
+   against the bare physics (its first pose held with ``stepSimulation`` alone for as many
+   steps): simulated seconds per wall second, and the share of the replay's own work (servo
+   targets, samples, online ``lp``).
 2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
@@ -71,44 +72,48 @@ def run(*, repeats: int) -> None:
     from rung.cli.common import add_row, import_quietly, table
 
     import_quietly("pybullet")
-    from sim.replay import ReplaySettings, move_plan, replay, scene_of_plan
-    from sim.replay_fixture import foot_move_plan
+    from planner import ClimbPlanner, build_plan, seed_ompl
+    from scenes import Scene
+    from sim.replay import ReplaySettings, move_plan, replay
 
     console = Console(width=170)
     status = Console(stderr=True)
     settings = ReplaySettings()
     physics = settings.physics
 
-    status.print("replay bench: building the fixture plan")
-    fixture = foot_move_plan()
-    scene = scene_of_plan(fixture)
-    status.print("replay bench: replaying the fixture plan")
-    result = replay(scene, fixture, settings=settings)
+    seed_ompl(1)  # the planned climbs are those rung plan --seed 1 makes
+    status.print("replay bench: planning the default ladder's climb to feet on rung 1")
+    scene = Scene.load("ladder_caged")
+    first = ClimbPlanner(scene).plan(1)
+    if not first.success:
+        console.print(f"real-time factor: the climb to rung 1 was not planned "
+                      f"({first.failure_text()})", markup=False)
+        return
+    short = build_plan(scene, first, scene_name="ladder_caged", overrides=())
+    status.print("replay bench: replaying it")
+    result = replay(scene, short, settings=settings)
     steps = result.steps
-    bare = _bare_physics_rate(scene, fixture.segments[0].waypoints[0].q, steps, physics)
+    to_scene = [0, 1, 2, 3, 4, 5, 6] + [7 + short.joint_names.index(name)
+                                        for name in scene.robot.joint_names]
+    bare = _bare_physics_rate(scene, short.segments[0].waypoints[0].q[to_scene], steps,
+                              physics)
     rtf = table(
         f"real-time factor at {physics.time_step * 1e3:g} ms steps, {physics.solver_iterations} "
-        "solver iterations (simulated s per wall s; FIXTURE foot move)",
+        "solver iterations (simulated s per wall s; the default climb to feet on rung 1)",
         ("plan", "outcome", "steps", "simulated [s]", "wall [s]", "replay RTF",
          "bare physics RTF", "replay's own share"),
         right=("steps", "simulated [s]", "wall [s]", "replay RTF", "bare physics RTF",
                "replay's own share"),
     )
     own = 1.0 - result.real_time_factor / bare if bare > 0 else math.nan
-    add_row(rtf, "fixture: left foot rung 1 -> 2", "completed" if result.completed else
+    add_row(rtf, f"default ladder: {len(short.moves)} foot moves to rung 1",
+            "completed" if result.completed else
             result.reason[:50], steps, f"{steps * physics.time_step:.2f}",
             f"{result.wall_time:.1f}", f"{result.real_time_factor:.2f}", f"{bare:.2f}",
             f"{100 * own:.0f} %")
     console.print(rtf)
 
     count = max(1, min(int(repeats), MAX_VARIANTS))
-    try:
-        from planner import ClimbPlanner
-        from planner.assemble import build_plan
-    except ImportError as error:  # the planner's modules are not there yet
-        console.print(f"planned climbs: the planner is not available ({error})", markup=False)
-        return
-    from scenes import Scene
 
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG}, replayed "

@@ -1,5 +1,5 @@
-"""A FIXTURE, not a planner: a short hand-built ``rung.plan/1`` plan for replay tests and the
-replay benchmark while (or where) the climb planner is not available.
+"""A FIXTURE, not a planner: a short hand-built ``rung.plan/1`` plan for the replay tests, so
+they check the replay on a plan whose every step is known, independently of the planner.
 
 One foot move on a ladder: from a four-point IK stance the foot lifts 5 cm off its rung,
 swings back, up and forward over the next rung and is placed on it. The other three pads stay
