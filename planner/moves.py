@@ -60,8 +60,9 @@ class MoveOptions:
             it, and the forearm would sweep through the next rung.
         retreat_keeps_com: Whether the retreat also holds the CoM's horizontal position
             (the body then leans in, and the shins can meet the rungs).
-        via_retreat: A hand's swing passes through a via point this far behind the middle
-            of its start and goal pad poses [m] (0: no via point).
+        via_retreat: A swing passes through a via point this far behind the middle of its
+            start and goal pad poses [m] (0: no via point); without a valid via point it is
+            planned in one piece.
         ik_candidates: IK candidates tried for the goal, in the IK's order.
         swing_attempts: Swing plans tried per IK candidate (OMPL draws new samples each time).
         balance_inside: A shift is made when the CoM is less than this far inside the
@@ -577,10 +578,11 @@ class MovePlanner:
                          "with the other holds fixed (joint limits or reach)")
 
     def _swing(self, start, goal, support, limb, source, target) -> PlannedSegment | None:
-        """The swing; a hand's swing goes through a via point drawn back from the rungs
-        when one is valid (two easier motions instead of one around the rung)."""
+        """The swing, through a via point drawn back from the rungs when one is valid (two
+        easier motions instead of one around the rung: a foot stepping up beside the other
+        between closely spaced rungs found no path in 8000 checks without it)."""
         legs = [(start, goal)]
-        if limb in ("left_hand", "right_hand") and self.options.via_retreat > 0.0:
+        if self.options.via_retreat > 0.0:
             via = self._via(start, goal, support, limb)
             if via is not None:
                 legs = [(start, via), (via, goal)]
