@@ -47,6 +47,7 @@ import numpy as np
 from sim.replay_timeline import Phase, Timeline, hold_name, plan_moves
 from sim.replay_verdicts import (
     FAILURE_KINDS,
+    LOADED_LIMB,
     PHASES,
     MoveVerdict,
     ReplayFailure,
@@ -222,6 +223,38 @@ def predicted_ratios(plan, grip: float, friction: float = 1.0) -> list[list[floa
     return result
 
 
+def friction_needs(plan, grip: float) -> list[list[float]]:
+    """Per segment, per waypoint: the least share of its friction the waypoint's support
+    needs (:func:`stability.least_friction_scale` of the plan's contacts at the plan's CoM,
+    grip limits scaled by ``grip``) [-]; inf where it does not hold at all."""
+    from scenes import GRAVITY
+    from sim.limits import scale_limits
+    from stability import least_friction_scale
+
+    result = []
+    for segment in plan.segments:
+        needs = []
+        for waypoint in segment.waypoints:
+            if not waypoint.contacts:
+                needs.append(math.inf)
+                continue
+            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
+                                            finger=grip)
+            needs.append(least_friction_scale(contacts, waypoint.com, plan.mass,
+                                              effector_limits=limits,
+                                              gravity=(0.0, 0.0, -GRAVITY),
+                                              allow_unused_limits=True))
+        result.append(needs)
+    return result
+
+
+def _friction_used(samples) -> float:
+    """Largest friction use of a supporting limb over ``samples`` [-] (NaN: none loaded)."""
+    values = [use for sample in samples for limb, use in sample.friction_use.items()
+              if limb in sample.pad_errors]
+    return max(values) if values else math.nan
+
+
 # -- the replay -----------------------------------------------------------------------------
 
 
@@ -279,11 +312,11 @@ def replay(
         video = Path(video)
     grip = 1.0 if nominal == 0 else torque / nominal
     predicted_at_torque = predicted_ratios(plan, grip)
-    low_friction = predicted_ratios(plan, grip, settings.friction_check)
+    friction_need = friction_needs(plan, grip)
     runner = _Runner(scene, plan, settings, torque, gui, progress, video, video_fps,
                      video_size)
     try:
-        return runner.run((predicted_at_torque, low_friction), grip)
+        return runner.run((predicted_at_torque, friction_need), grip)
     finally:
         runner.close()
 
@@ -573,7 +606,7 @@ class _Runner:
         friction = self.scene.config.friction
         normal: dict[str, float] = {}
         tangential: dict[str, np.ndarray] = {}
-        use: dict[str, float] = {}
+        capacity: dict[str, float] = {}  # sum of mu f_n [N]
         index_link = self.index_link
         for point in pybullet.getContactPoints(bodyA=sim.loaded.robot,
                                                physicsClientId=sim.client):
@@ -586,11 +619,14 @@ class _Runner:
             normal[limb] = normal.get(limb, 0.0) + float(point[9])
             tangential[limb] = tangential.get(limb, np.zeros(3)) + f_t
             mu = friction.ground if world == "ground" else friction.rungs
-            if point[9] > 1.0 and mu > 0:  # points under 1 N are settling noise
-                use[limb] = max(use.get(limb, 0.0),
-                                float(np.linalg.norm(f_t)) / (mu * float(point[9])))
+            capacity[limb] = capacity.get(limb, 0.0) + mu * float(point[9])
         forces = {limb: (normal[limb], float(np.linalg.norm(tangential[limb])))
                   for limb in normal}
+        from scenes import GRAVITY
+
+        loaded = LOADED_LIMB * self.scene.robot.mass * GRAVITY
+        use = {limb: forces[limb][1] / capacity[limb] for limb in forces
+               if forces[limb][0] >= loaded and capacity[limb] > 0.0}
         return forces, use
 
     def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since):
@@ -667,7 +703,7 @@ class _Runner:
         return text if phase.name == "track" else f"{text}, {phase.name} phase"
 
     def _result(self, samples, failure, predictions, grip, wall, simulated, steps):
-        predicted_at_torque, low_friction = predictions
+        predicted_at_torque, friction_need = predictions
         plan = self.plan
         moves_table = self._move_of_segment()
         by_segment: dict[int, list[ReplaySample]] = {}
@@ -696,9 +732,10 @@ class _Runner:
                 failure=failure if status == "failed" else None, start=start, end=end,
                 predicted_ratio=max(w.strength_ratio for w in segment.waypoints),
                 predicted_ratio_at_torque=max(predicted_at_torque[index]),
-                predicted_ratio_low_friction=max(low_friction[index]),
+                friction_need=max(friction_need[index]),
                 measured_ratio=max(ratios) if ratios else math.nan,
                 measured_ratio_median=float(np.median(ratios)) if ratios else math.nan,
+                friction_used=_friction_used(own),
                 max_joint_error=worst.joint_error if worst else 0.0,
                 worst_joint=self.joints[int(np.argmax(worst.joint_errors))]
                 if worst is not None and len(worst.joint_errors) else None,
@@ -712,13 +749,15 @@ class _Runner:
                       "not_run" if statuses == {"not_run"} else
                       "completed" if statuses == {"completed"} else "failed")
             measured = [v.measured_ratio for v in parts if not math.isnan(v.measured_ratio)]
+            used = [v.friction_used for v in parts if not math.isnan(v.friction_used)]
             move_verdicts.append(MoveVerdict(
                 index=k, limb=limb, segments=(first, last), status=status,
                 failure=failure if status == "failed" else None,
                 predicted_ratio=max(v.predicted_ratio for v in parts),
                 predicted_ratio_at_torque=max(v.predicted_ratio_at_torque for v in parts),
-                predicted_ratio_low_friction=max(v.predicted_ratio_low_friction for v in parts),
+                friction_need=max(v.friction_need for v in parts),
                 measured_ratio=max(measured) if measured else math.nan,
+                friction_used=max(used) if used else math.nan,
             ))
         completed = failure is None and bool(samples) and (
             samples[-1].time >= self.timeline.duration - 1e-6)

@@ -17,6 +17,9 @@ from stability.errors import InputError
 FAILURE_KINDS = ("lost_hold", "slipped", "fell", "tracking")
 #: Phases of a segment's replay.
 PHASES = ("pinned", "settle", "open", "track", "close", "final")
+#: A limb's friction use is measured when it presses with at least this share of the robot's
+#: weight [-]: a lightly touching limb's ratio is noise.
+LOADED_LIMB = 0.05
 
 
 class ReplayInputError(SimInputError, InputError):
@@ -64,9 +67,6 @@ class ReplaySettings:
             this long [s], so the placed limb takes its planned share of the load before
             the next limb lets go (measured: kept for good, the placed foot carried nothing
             and slipped when the other foot lifted).
-        friction_check: The plan's contacts are also evaluated with every friction
-            coefficient scaled by this [-]: lp's strength ratio scales force caps, not
-            friction, and a plan at ratio 0.69 slipped in physics where 0.9 mu gave it 1.05.
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -79,7 +79,6 @@ class ReplaySettings:
     base_angle_limit: float = 0.1
     tracking_after: float = 0.1
     after_failure: float = 0.5
-    friction_check: float = 0.9
     guarded_place: bool = True
     place_blend: float = 0.5
 
@@ -103,10 +102,6 @@ class ReplaySettings:
         if not isinstance(self.guarded_place, bool):
             raise ReplayInputError.for_field("ReplaySettings.guarded_place",
                                              self.guarded_place, "true or false")
-        if isinstance(self.friction_check, bool) or not isinstance(
-            self.friction_check, (int, float)) or not 0 < self.friction_check <= 1:
-            raise ReplayInputError.for_field("ReplaySettings.friction_check",
-                                             self.friction_check, "a factor in (0, 1] [-]")
         for name in ("joint_error_limit", "base_angle_limit"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -125,7 +120,6 @@ class ReplaySettings:
             "base_angle_limit": self.base_angle_limit,
             "tracking_after": self.tracking_after,
             "after_failure": self.after_failure,
-            "friction_check": self.friction_check,
             "guarded_place": self.guarded_place,
             "place_blend": self.place_blend,
         }
@@ -166,8 +160,6 @@ class ReplaySettings:
              "a placing limb stops where it touches its hold"),
             ("place_blend", f"{self.place_blend:g} s",
              "then presses onto it as planned, the offset fading over this"),
-            ("friction_check", f"{self.friction_check:g} mu",
-             "plan also evaluated with less friction (lp's ratio does not scale friction)"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
         ]
@@ -239,8 +231,9 @@ class ReplaySample:
         pad_errors: Supporting limb -> distance of its pad from the plan's [m].
         forces: Limb -> (summed normal force [N], summed friction force magnitude [N]) the
             engine applied on its contact links.
-        friction_use: Limb -> the largest |friction| / (mu normal) over its loaded points
-            [-] (1: sliding).
+        friction_use: Limb -> |summed friction| / (mu summed normal force) of its contact
+            points, for a limb pressing with at least :data:`LOADED_LIMB` of the weight [-]
+            (1: the limb slides).
     """
 
     time: float
@@ -293,11 +286,13 @@ class SegmentVerdict:
         predicted_ratio: Largest ``lp`` strength ratio the plan file gives its waypoints [-].
         predicted_ratio_at_torque: The same recomputed from the plan's contacts with the
             grip scaled to the replay's finger torque (Eq 7) [-].
-        predicted_ratio_low_friction: The same with every friction coefficient scaled by
-            ``ReplaySettings.friction_check`` [-] (above 1: the plan has less friction margin
-            than that).
+        friction_need: Largest least share of its friction a waypoint's support needs
+            (:func:`stability.least_friction_scale` of the plan's contacts at the replay's
+            finger torque) [-]: 1 means the plan uses all of it, inf that it does not hold.
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts during it [-]
             (NaN when none was sampled).
+        friction_used: Largest friction use of a supporting limb in the engine during it
+            (:attr:`ReplaySample.friction_use`) [-] (NaN when none was sampled).
         measured_ratio_median: Median of those [-].
         max_joint_error: Largest body joint tracking error [rad] and ``worst_joint`` its name.
         max_base_error: Largest base position error [m].
@@ -313,9 +308,10 @@ class SegmentVerdict:
     end: float | None
     predicted_ratio: float
     predicted_ratio_at_torque: float
-    predicted_ratio_low_friction: float
+    friction_need: float
     measured_ratio: float
     measured_ratio_median: float
+    friction_used: float
     max_joint_error: float
     worst_joint: str | None
     max_base_error: float
@@ -328,9 +324,10 @@ class SegmentVerdict:
             "start": self.start, "end": self.end,
             "predicted_ratio": _ratio_json(self.predicted_ratio),
             "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
-            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
+            "friction_need": _ratio_json(self.friction_need),
             "measured_ratio": _ratio_json(self.measured_ratio),
             "measured_ratio_median": _ratio_json(self.measured_ratio_median),
+            "friction_used": _ratio_json(self.friction_used),
             "max_joint_error": self.max_joint_error, "worst_joint": self.worst_joint,
             "max_base_error": self.max_base_error,
         }
@@ -348,9 +345,9 @@ class MoveVerdict:
         failure: The failure, when ``failed``.
         predicted_ratio: Largest plan-file ``lp`` ratio over its segments [-].
         predicted_ratio_at_torque: Largest recomputed at the replay's finger torque [-].
-        predicted_ratio_low_friction: Largest with the friction scaled by
-            ``ReplaySettings.friction_check`` [-].
+        friction_need: Largest least share of its friction the plan's supports need [-].
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts [-].
+        friction_used: Largest friction use of a supporting limb in the engine [-].
     """
 
     index: int
@@ -360,8 +357,9 @@ class MoveVerdict:
     failure: ReplayFailure | None
     predicted_ratio: float
     predicted_ratio_at_torque: float
-    predicted_ratio_low_friction: float
+    friction_need: float
     measured_ratio: float
+    friction_used: float
 
     def to_dict(self) -> dict:
         return {
@@ -370,8 +368,9 @@ class MoveVerdict:
             "failure": None if self.failure is None else self.failure.to_dict(),
             "predicted_ratio": _ratio_json(self.predicted_ratio),
             "predicted_ratio_at_torque": _ratio_json(self.predicted_ratio_at_torque),
-            "predicted_ratio_low_friction": _ratio_json(self.predicted_ratio_low_friction),
+            "friction_need": _ratio_json(self.friction_need),
             "measured_ratio": _ratio_json(self.measured_ratio),
+            "friction_used": _ratio_json(self.friction_used),
         }
 
 

@@ -27,6 +27,7 @@ from stability.errors import (
     UnknownMethodError,
 )
 from stability.evaluate import evaluate
+from stability.friction import least_friction_scale
 from stability.lp import ForceLimitedProblem, Support
 from stability.methods import METHODS, Method, get_method
 from stability.minkowski import minkowski_hull, minkowski_sum_vertices
@@ -66,6 +67,7 @@ __all__ = [
     "evaluate",
     "face_normals",
     "get_method",
+    "least_friction_scale",
     "minkowski_hull",
     "minkowski_point_bound",
     "minkowski_sum_vertices",

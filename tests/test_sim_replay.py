@@ -28,7 +28,7 @@ from sim.replay import (
     replay,
 )
 from sim.replay_timeline import Timeline
-from stability import evaluate
+from stability import Contact, evaluate
 
 FEET = PlanStance({"left_foot": PlanHold(), "right_foot": PlanHold()})
 
@@ -307,6 +307,38 @@ def _independent_move_ratio(plan: Plan, move: int, grip: float) -> float:
     return worst
 
 
+def _check_friction_columns(result: dict, plan: Plan) -> None:
+    """friction need: the plan's worst waypoint holds with every mu times it and not with
+    2e-3 less (stability.evaluate on the plan's own contacts); friction used: the largest
+    |friction| / (mu normal) of a loaded supporting limb, recomputed from the samples, and
+    never above 1 beyond the engine's tolerance (Coulomb's law in the engine)."""
+    mu = 0.4
+    weight = plan.mass * GRAVITY
+    for segment, stored in zip(result["segments"], plan.segments, strict=True):
+        need = segment["friction_need"]
+        assert 0.0 <= need <= 1.0
+
+        def worst(scale: float, stored=stored) -> float:
+            ratios = []
+            for waypoint in stored.waypoints:
+                contacts = [Contact(c.position, c.normal, c.mu * scale, c.max_force,
+                                    c.effector) for c in waypoint.contacts]
+                ratios.append(evaluate(contacts, waypoint.com, plan.mass, method="lp",
+                                       effector_limits=dict(stored.effector_limits),
+                                       gravity=(0.0, 0.0, -GRAVITY),
+                                       allow_unused_limits=True).strength_ratio)
+            return max(ratios)
+
+        assert worst(need) <= 1.0 + 1e-9
+        if need > 2e-3:
+            assert worst(need - 2e-3) > 1.0
+        own = [s for s in result["samples"] if s["segment"] == segment["index"]]
+        uses = [force[1] / (mu * force[0]) for s in own for limb, force in s["forces"].items()
+                if limb in s["pad_errors"] and force[0] >= 0.05 * weight]
+        assert segment["friction_used"] == pytest.approx(max(uses))
+        assert segment["friction_used"] <= 1.05
+
+
 @pytest.mark.slow
 def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     import imageio.v2 as imageio
@@ -331,6 +363,7 @@ def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     samples = result["samples"]
     assert samples[-1]["time"] >= foot_move.duration
     assert samples[-1]["touching"]["left_foot"] == ["rung_2"]
+    _check_friction_columns(result, foot_move)
     assert plot.stat().st_size > 0
     frames = sum(1 for _ in imageio.get_reader(str(video)))
     assert frames >= 25 * foot_move.duration

@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -29,6 +30,9 @@ MAX_VARIANTS = 20
 SEED = 7
 #: The climbs' goal: both feet on this rung.
 GOAL_RUNG = 4
+#: Upper ends of the friction-need bins the moves' completion is counted in [-] (a plan is
+#: valid up to a need of 1; the last bin also holds moves that need more).
+NEED_BINS = (0.5, 0.8, 1.0)
 #: Ranges of the variants: (override key, low, high) [m].
 RANGES = (
     ("ladder.rung_spacing", 0.25, 0.36),
@@ -123,20 +127,19 @@ def run(*, repeats: int) -> None:
         right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
                "worst measured", "replay wall [s]"),
     )
-    friction = f"at {settings.friction_check:g} mu"
     failures = table(
         "every move replayed alone from its own start (the climb's moves after a failure are "
-        "measured too): moves that failed, predicted (plan) vs measured (engine) ratio",
-        ("variant", "move", "limb", "predicted", "recomputed", friction, "measured",
-         "failure"),
-        right=("move", "predicted", "recomputed", friction, "measured"),
+        "measured too): moves that failed, predicted (plan) vs measured (engine)",
+        ("variant", "move", "limb", "predicted", "recomputed", "measured", "friction need",
+         "friction used", "failure"),
+        right=("move", "predicted", "recomputed", "measured", "friction need",
+               "friction used"),
     )
+    bins = [f"need <= {NEED_BINS[0]:g}"] + [
+        f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
     margins = table(
-        "moves alone: completion against the plan's friction margin",
-        ("variant", f"moves with {friction} <= 1", "completed", f"moves with {friction} > 1",
-         "completed "),
-        right=(f"moves with {friction} <= 1", "completed", f"moves with {friction} > 1",
-               "completed "),
+        "moves alone: completed / replayed, by the least share of the friction the plan needs",
+        ("variant", *bins), right=tuple(bins),
     )
     planned = completed = moves_total = moves_done = 0
     for index, overrides in enumerate(variants(count)):
@@ -168,23 +171,23 @@ def run(*, repeats: int) -> None:
                 _ratio(max(m.predicted_ratio for m in outcome.moves)),
                 _ratio(max(measured) if measured else math.nan), f"{outcome.wall_time:.0f}",
                 outcome.reason[:70])
-        counts = {True: [0, 0], False: [0, 0]}  # margin ok -> [moves, completed]
+        counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, replayed]
         for index_move in range(len(outcome.moves)):
             status.print(f"replay bench: {label} move {index_move + 1} alone")
             alone = replay(variant, move_plan(plan, index_move), settings=settings)
             move = alone.moves[0]
             moves_total += 1
             moves_done += alone.completed
-            margin_ok = move.predicted_ratio_low_friction <= 1.0
-            counts[margin_ok][0] += 1
-            counts[margin_ok][1] += alone.completed
+            where = next((k for k, high in enumerate(NEED_BINS) if move.friction_need <= high),
+                         len(NEED_BINS) - 1)
+            counts[where][0] += alone.completed
+            counts[where][1] += 1
             if not alone.completed:
                 add_row(failures, label, index_move + 1, move.limb or "-",
                         _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
-                        _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio),
-                        alone.reason[:100])
-        add_row(margins, label, counts[True][0], counts[True][1], counts[False][0],
-                counts[False][1])
+                        _ratio(move.measured_ratio), _ratio(move.friction_need),
+                        _ratio(move.friction_used), alone.reason[:100])
+        add_row(margins, label, *(f"{done}/{total}" for done, total in counts))
     console.print(climbs)
     console.print(failures)
     console.print(margins)

@@ -140,39 +140,42 @@ def print_summary(result, plan) -> None:
     console = Console(width=max(console.width, 170))  # the tables are wide; never squeeze
     console.print(result.reason, markup=False)
     grip_note = "" if result.grip == 1.0 else f" (grip x{result.grip:.3g})"
-    friction_column = f"at {result.settings.friction_check:g} mu"
     moves = table(
-        f"moves: predicted (plan) vs measured (engine) lp strength ratio, finger torque "
-        f"{result.finger_torque:g} N m{grip_note}",
+        f"moves: predicted (plan) vs measured (engine) lp strength ratio and friction, finger "
+        f"torque {result.finger_torque:g} N m{grip_note}",
         ("move", "limb", "segments", "status", "predicted", "predicted at torque",
-         friction_column, "measured", "failure"),
-        right=("move", "predicted", "predicted at torque", friction_column, "measured"),
+         "measured", "friction need", "friction used", "failure"),
+        right=("move", "predicted", "predicted at torque", "measured", "friction need",
+               "friction used"),
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
         add_row(moves, move.index + 1, move.limb or "-",
                 f"{move.segments[0] + 1}-{move.segments[1] + 1}",
                 move.status, _ratio(move.predicted_ratio),
-                _ratio(move.predicted_ratio_at_torque),
-                _ratio(move.predicted_ratio_low_friction), _ratio(move.measured_ratio), failure)
+                _ratio(move.predicted_ratio_at_torque), _ratio(move.measured_ratio),
+                _ratio(move.friction_need), _ratio(move.friction_used), failure)
     console.print(moves)
+    console.print("friction need: the least share of each mu the plan's supports need "
+                  "(1: all of it); friction used: the largest |friction| / (mu normal) of a "
+                  "supporting limb in the engine (1: sliding)", markup=False)
     segments = table(
         "segments",
         ("segment", "kind", "limb", "move", "status", "start [s]", "end [s]", "predicted",
-         "at torque", friction_column, "measured max", "measured median",
+         "at torque", "measured max", "measured median", "friction need", "friction used",
          "joint error [rad]", "worst joint", "base error [mm]"),
         right=("segment", "move", "start [s]", "end [s]", "predicted", "at torque",
-               friction_column, "measured max", "measured median", "joint error [rad]",
-               "base error [mm]"),
+               "measured max", "measured median", "friction need", "friction used",
+               "joint error [rad]", "base error [mm]"),
     )
     for s in result.segments:
         add_row(segments, s.index + 1, s.kind, s.moving_limb or "-",
                 "-" if s.move is None else s.move + 1, s.status,
                 "-" if s.start is None else f"{s.start:.2f}",
                 "-" if s.end is None else f"{s.end:.2f}", _ratio(s.predicted_ratio),
-                _ratio(s.predicted_ratio_at_torque), _ratio(s.predicted_ratio_low_friction),
-                _ratio(s.measured_ratio),
-                _ratio(s.measured_ratio_median), f"{s.max_joint_error:.4f}",
+                _ratio(s.predicted_ratio_at_torque), _ratio(s.measured_ratio),
+                _ratio(s.measured_ratio_median), _ratio(s.friction_need),
+                _ratio(s.friction_used), f"{s.max_joint_error:.4f}",
                 s.worst_joint or "-", f"{s.max_base_error * 1e3:.1f}")
     console.print(segments)
     settings = table("settings and thresholds", ("setting", "value", "reason"))
