@@ -136,3 +136,24 @@ def test_a_friction_reserve_holds_at_every_waypoint(caged_scene):
 
     assert worst_ratio(scale) <= 1.0 + 1e-6
     assert worst_ratio(1.0) > 1.0
+
+
+@pytest.mark.slow
+def test_a_down_climb_with_real_motions_validates(caged_scene):
+    """One rung down (both hands, then both feet, with OMPL motions): the climb ends on the
+    lower stance, every move goes down, and validate_plan re-checks every waypoint."""
+    seed_ompl(7)
+    scene = caged_scene
+    start = scene.parse_stance("left_hand=8,right_hand=8,left_foot=4,right_foot=4")
+    goal = scene.parse_stance("left_hand=7,right_hand=7,left_foot=3,right_foot=3")
+    climb = ClimbPlanner(scene).plan(goal, start=start)
+    assert climb.success, climb.failure_text()
+    assert climb.stances[-1] == goal
+    assert len(climb.moves) == 4
+    for move in climb.moves:
+        before, after = move.source.hold_of(move.limb), move.target.hold_of(move.limb)
+        assert after.index == before.index - 1
+    report = validate_plan(build_plan(scene, climb, scene_name="ladder_caged"), scene)
+    assert report.valid, report.violations[:3]
+    assert report.max_hold_error <= 1e-3
+    assert report.max_strength_ratio <= 1.0
