@@ -195,13 +195,13 @@ def move_plan(plan, index: int):
 # -- predictions ----------------------------------------------------------------------------
 
 
-def predicted_ratios(plan, grip: float, friction: float = 1.0) -> list[list[float]]:
+def predicted_ratios(plan, grip: float) -> list[list[float]]:
     """Per segment, per waypoint: ``lp`` strength ratio of the plan's own contacts at the
-    plan's CoM, with the grip limits scaled by ``grip`` (Eq 7), every friction coefficient
-    by ``friction``, and the segment's effector limits [-]."""
+    plan's CoM, with the grip limits scaled by ``grip`` (Eq 7) and the segment's effector
+    limits [-]."""
     from scenes import GRAVITY
     from sim.limits import scale_limits
-    from stability import Contact, evaluate
+    from stability import evaluate
 
     result = []
     for segment in plan.segments:
@@ -210,11 +210,8 @@ def predicted_ratios(plan, grip: float, friction: float = 1.0) -> list[list[floa
             if not waypoint.contacts:
                 ratios.append(math.inf)
                 continue
-            contacts = waypoint.contacts
-            if friction != 1.0:
-                contacts = [Contact(c.position, c.normal, c.mu * friction, c.max_force,
-                                    c.effector) for c in contacts]
-            contacts, limits = scale_limits(contacts, segment.effector_limits, finger=grip)
+            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
+                                            finger=grip)
             verdict = evaluate(contacts, waypoint.com, plan.mass, method="lp",
                                effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY),
                                allow_unused_limits=True)
@@ -388,6 +385,10 @@ class _Runner:
             self.world_names = {body: name for name, body in sim.loaded.world.items()}
             self.index_link = {index: name for name, index in sim.loaded.links.items()}
             self.touch_distance = TOUCH_DISTANCE
+            from scenes import GRAVITY
+
+            #: A limb pressing with this much is loaded: its friction use is measured [N].
+            self.loaded_force = LOADED_LIMB * robot.mass * GRAVITY
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
             if video is not None:
                 from sim.replay_video import VideoRecorder
@@ -622,11 +623,8 @@ class _Runner:
             capacity[limb] = capacity.get(limb, 0.0) + mu * float(point[9])
         forces = {limb: (normal[limb], float(np.linalg.norm(tangential[limb])))
                   for limb in normal}
-        from scenes import GRAVITY
-
-        loaded = LOADED_LIMB * self.scene.robot.mass * GRAVITY
         use = {limb: forces[limb][1] / capacity[limb] for limb in forces
-               if forces[limb][0] >= loaded and capacity[limb] > 0.0}
+               if forces[limb][0] >= self.loaded_force and capacity[limb] > 0.0}
         return forces, use
 
     def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since):
