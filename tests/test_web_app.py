@@ -307,7 +307,8 @@ def _replay_result(tmp_path: Path) -> Path:
     segments = [
         {"index": 0, "kind": "shift", "moving_limb": None, "status": "completed",
          "failure": None, "predicted_ratio": 0.206, "predicted_ratio_at_torque": 0.206,
-         "measured_ratio": 0.31, "measured_ratio_median": 0.25},
+         "measured_ratio": 0.31, "measured_ratio_median": 0.25, "friction_need": 0.42,
+         "friction_used": 0.97},
         {"index": 1, "kind": "swing", "moving_limb": "left_foot", "status": "failed",
          "failure": {"kind": "lost_hold", "limb": "right_foot", "reason": reason},
          "predicted_ratio": 0.344, "predicted_ratio_at_torque": 0.35,
@@ -333,9 +334,11 @@ def test_replay_ratios_are_listed_next_to_the_plan(caged_scene, solver, server, 
     try:
         table = app.plan_panel.replay_table.content
         assert "did not complete: right_foot lost rung_2" in table
-        assert "| 1 | shift | - | 0.206 | 0.206 | 0.310 | 0.250 | completed |" in table
-        assert ("| 2 | swing | left_foot | 0.344 | 0.350 | inf | 0.900 | failed: right_foot "
-                "lost rung_2 for 0.1 s |") in table
+        assert ("| 1 | shift | - | 0.206 | 0.206 | 0.310 | 0.250 | 0.420 | 0.970 | "
+                "completed |") in table
+        # a replay file without the friction columns shows "-" for them
+        assert ("| 2 | swing | left_foot | 0.344 | 0.350 | inf | 0.900 | - | - | failed: "
+                "right_foot lost rung_2 for 0.1 s |") in table
     finally:
         app.close()
 

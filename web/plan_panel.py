@@ -40,8 +40,8 @@ def replay_markdown(timeline: Timeline, replay: Replay) -> str:
     verdict = "completed" if replay.completed else "did not complete"
     lines = [f"Replay{torque}: {verdict}: {html.escape(replay.reason)}", "",
              "| segment | kind | limb | predicted | at torque | measured (max) | median | "
-             "status |",
-             "|---|---|---|---|---|---|---|---|"]
+             "friction need | friction used | status |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for item in replay.segments:
         segment = timeline.plan.segments[item.segment]
         status = item.status + (f": {item.reason}" if item.reason else "")
@@ -49,6 +49,7 @@ def replay_markdown(timeline: Timeline, replay: Replay) -> str:
             f"| {item.segment + 1} | {segment.kind} | {segment.moving_limb or '-'} | "
             f"{_ratio(item.predicted)} | {_ratio(item.predicted_at_torque)} | "
             f"{_ratio(item.measured)} | {_ratio(item.measured_median)} | "
+            f"{_ratio(item.friction_need)} | {_ratio(item.friction_used)} | "
             f"{html.escape(status).replace('|', '/') or '-'} |"
         )
     return "\n".join(lines)

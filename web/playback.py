@@ -79,6 +79,10 @@ class ReplaySegment:
         measured: Largest ratio of the engine's contacts during the segment.
         measured_median: Median of those.
         reason: The failure, when ``failed`` ("" otherwise).
+        friction_need: Least share of its friction the plan's support needs (None in replay
+            files without it).
+        friction_used: Largest friction use of a supporting limb in the engine (None when
+            not measured).
     """
 
     segment: int
@@ -88,6 +92,8 @@ class ReplaySegment:
     measured: float | None
     measured_median: float | None
     reason: str = ""
+    friction_need: float | None = None
+    friction_used: float | None = None
 
 
 @dataclass(frozen=True)
@@ -239,8 +245,8 @@ def load_replay(path: str | Path, segment_count: int) -> Replay:
 
     Uses its ``completed``, ``reason``, ``finger_torque`` and, per entry of ``segments``,
     ``index``, ``status``, ``predicted_ratio``, ``predicted_ratio_at_torque``,
-    ``measured_ratio``, ``measured_ratio_median`` and ``failure.reason``; other keys (the
-    samples, the settings) are ignored.
+    ``measured_ratio``, ``measured_ratio_median``, ``friction_need``, ``friction_used`` and
+    ``failure.reason``; other keys (the samples, the settings) are ignored.
 
     Raises:
         ViewerInputError: the file is unreadable, not JSON, or a used field is malformed or
@@ -294,6 +300,8 @@ def load_replay(path: str | Path, segment_count: int) -> Replay:
             measured_median=_ratio(f"{where}.measured_ratio_median",
                                    item.get("measured_ratio_median")),
             reason=reason,
+            friction_need=_ratio(f"{where}.friction_need", item.get("friction_need")),
+            friction_used=_ratio(f"{where}.friction_used", item.get("friction_used")),
         ))
     return Replay(completed=data["completed"], reason=str(data["reason"]),
                   finger_torque=None if torque is None else float(torque),
