@@ -353,8 +353,10 @@ class ClimbPlanner:
         parents: dict[Stance, tuple[np.ndarray, tuple[MoveResult, ...]]] = {}
         closed: set[Stance] = set()
         evaluations = 0
-        last_failure: MoveFailure | None = None
-        best_failure: MoveFailure | None = None
+        budget: MoveFailure | None = None
+        # the failed move tried from the stance nearest the goal (least h, then deepest):
+        # what blocked the climb where it got furthest, not whichever failure came last
+        closest: tuple[float, int, MoveFailure] | None = None
         while open_list:
             _, _, _, g, stance, parent, move = heapq.heappop(open_list)
             if stance in closed:
@@ -368,7 +370,7 @@ class ClimbPlanner:
                 result = self._cache.get(key)
                 if result is None:
                     if evaluations >= options.max_evaluations:
-                        last_failure = last_failure or MoveFailure(
+                        budget = MoveFailure(
                             limb, str(parent), str(stance), "goal", "budget",
                             f"the search planned {evaluations} moves without reaching the goal")
                         break
@@ -378,9 +380,9 @@ class ClimbPlanner:
                     self._cache[key] = result
                     self.progress("move", result)
                 if not result.success:
-                    last_failure = result.failure
-                    if parent == best[2]:
-                        best_failure = result.failure
+                    nearness = (h(parent), -len(parent_history))
+                    if closest is None or nearness < closest[:2]:
+                        closest = (*nearness, result.failure)
                     continue
                 q, history = result.end_q, parent_history + (result,)
             closed.add(stance)
@@ -390,7 +392,6 @@ class ClimbPlanner:
                                    time.perf_counter() - began)
             if (h(stance), -len(history)) < (best[0], -len(best[4])):
                 best = (h(stance), 0, stance, q, history)
-                best_failure = None
             for limb, hold in gait_moves(self.scene, stance, options, direction):
                 child = stance.with_hold(limb, hold)
                 if child in closed:
@@ -398,7 +399,7 @@ class ClimbPlanner:
                 f = g + 1 + options.weight * h(child)
                 heapq.heappush(open_list, (f, -(g + 1), next(counter), g + 1, child, stance,
                                            (limb, hold)))
-        failure = best_failure or last_failure or (
+        failure = (closest[2] if closest is not None else None) or budget or (
             f"no move of the gait leads on from {best[2]} (hands "
             f"{options.reach_min:g}-{options.reach_max:g} m above the feet, feet and hands "
             "at most a rung apart)")

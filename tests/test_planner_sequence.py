@@ -81,6 +81,29 @@ def test_a_blocked_move_is_named(caged_scene):
     assert "foot" in climb.failure_text()
 
 
+def test_the_failure_named_is_the_one_nearest_the_goal(caged_scene):
+    """Moves fail at several heights (the right foot cannot step onto rung 1, no foot onto
+    rung 3): the failure reported is one tried from a stance with the feet highest, however
+    many failures lower down the search meets afterwards."""
+    blocked = {("right_foot", OnRung(1)), ("left_foot", OnRung(3)), ("right_foot", OnRung(3))}
+    planner = _planner(caged_scene, blocked)
+    climb = planner.plan(4)
+    assert not climb.success
+
+    def feet_level(stance) -> int:
+        return sum(h.index if isinstance(h, OnRung) else 0
+                   for h in (stance.left_foot, stance.right_foot))
+
+    failed = [feet_level(stance) for stance, limb, hold in planner.moves.calls
+              if (limb, hold) in blocked]
+    assert len(set(failed)) >= 2  # failures at more than one height
+    source = caged_scene.parse_stance(climb.failure.source)
+    assert feet_level(source) == max(failed)
+    last = [feet_level(stance) for stance, limb, hold in planner.moves.calls
+            if (limb, hold) in blocked][-1]
+    assert last < max(failed)  # the last failure came from lower down
+
+
 def test_budget(caged_scene):
     planner = _planner(caged_scene, max_evaluations=3)
     climb = planner.plan(4)
