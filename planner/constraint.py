@@ -133,12 +133,14 @@ class HoldKinematics:
         """
         lower, upper = self._lower, self._upper
         np.clip(x, lower, upper, out=x)
-        residual = self.residual(x)
+        # one kinematics pass for the first residual and Jacobian (states handed to a
+        # projection are off the holds, so the Jacobian is almost always needed)
+        residual, jacobian = self.evaluate(x)
         error = float(np.abs(residual).max())
         if error <= PROJECTION_TOLERANCE:
             return True
         free = self._all_free
-        solver = None
+        solver = _StepSolver(jacobian, free)
         for _ in range(PROJECTION_ITERATIONS):
             if solver is None:
                 _, jacobian = self.evaluate(x)
