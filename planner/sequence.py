@@ -21,7 +21,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -84,8 +84,9 @@ class ClimbResult:
         start_q: Its configuration, shape (nq,).
         moves: The planned moves from the start, in order.
         failure: Why the climb stopped (None on success).
-        evaluations: Moves planned by the search (including failed ones).
-        planning_time: Wall time [s].
+        evaluations: Moves planned by the search (including failed ones), over every
+            default start it tried.
+        planning_time: Wall time of the search [s], over every default start it tried.
     """
 
     success: bool
@@ -319,18 +320,22 @@ class ClimbPlanner:
         # the default start: hands on the rung nearest the start height first; when the
         # search gets stuck from it, the next rung the IK reaches
         result = None
+        evaluations, planning_time = 0, 0.0  # over every start tried
         for attempt, (start_stance, start_q) in enumerate(self._default_starts()):
             if attempt >= self.options.start_attempts:
                 break
             found = self._search(goal, start_stance, start_q)
+            evaluations += found.evaluations
+            planning_time += found.planning_time
             if found.success:
-                return found
+                result = found
+                break
             if result is None or len(found.moves) > len(result.moves):
                 result = found
         if result is None:
             raise PlannerError("no start with the feet on the ground: " + "; ".join(
                 self._start_reasons))
-        return result
+        return replace(result, evaluations=evaluations, planning_time=planning_time)
 
     def _search(self, goal, start_stance: Stance, start_q: np.ndarray) -> ClimbResult:
         """Weighted A* with lazy edges from one start."""

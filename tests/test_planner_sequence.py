@@ -104,6 +104,25 @@ def test_the_failure_named_is_the_one_nearest_the_goal(caged_scene):
     assert last < max(failed)  # the last failure came from lower down
 
 
+def test_counts_cover_every_start_tried(caged_scene):
+    """The first default start gets nowhere, the second reaches the goal: the result counts
+    the moves and the time of both searches."""
+    from planner import ClimbResult
+
+    other = Stance(left_hand=OnRung(3), right_hand=OnRung(3), left_foot=OnGround(),
+                   right_foot=OnGround())
+    planner = _planner(caged_scene, start_attempts=2)
+    q = np.zeros(caged_scene.model.nq)
+    planner._default_starts = lambda: iter([(START, q), (other, q)])
+    outcomes = iter([ClimbResult(False, START, q, (), "stuck", 3, 1.5),
+                     ClimbResult(True, other, q, (), None, 5, 2.0)])
+    planner._search = lambda goal, stance, start_q: next(outcomes)
+    climb = planner.plan(2)
+    assert climb.success and climb.start == other
+    assert climb.evaluations == 8
+    assert climb.planning_time == pytest.approx(3.5)
+
+
 def test_budget(caged_scene):
     planner = _planner(caged_scene, max_evaluations=3)
     climb = planner.plan(4)

@@ -32,9 +32,8 @@ SEED = 2026
 GOALS = (4, 7)
 #: Wall-time budget of one climb [s].
 CLIMB_TIMEOUT = 900.0
-#: Per-motion time limit [s] and moves the search may plan.
+#: Per-motion time limit [s] (``rung plan``'s default).
 TIME_LIMIT = 10.0
-MAX_MOVES = 40
 
 
 def variants(count: int = VARIANTS, seed: int = SEED) -> list[list[str]]:
@@ -78,7 +77,11 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
         "'failure': climb.failure_text(), 'valid': report.valid, "
         "'waypoints': report.waypoints, 'violations': len(report.violations)}))\n"
     )
-    argument = json.dumps([overrides, goal, seed, out, TIME_LIMIT, MAX_MOVES])
+    from planner import ClimbOptions
+
+    # the search's budget is the planner's default, as ``rung plan`` runs it
+    argument = json.dumps([overrides, goal, seed, out, TIME_LIMIT,
+                           ClimbOptions().max_evaluations])
     try:
         done = subprocess.run([sys.executable, "-c", code, argument], capture_output=True,
                               text=True, timeout=CLIMB_TIMEOUT, check=False)
