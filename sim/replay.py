@@ -220,28 +220,40 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
     return result
 
 
-def friction_needs(plan, grip: float) -> list[list[float]]:
-    """Per segment, per waypoint: the least share of its friction the waypoint's support
-    needs (:func:`stability.least_friction_scale` of the plan's contacts at the plan's CoM,
-    grip limits scaled by ``grip``) [-]; inf where it does not hold at all."""
+def friction_needs(plan, grip: float) -> list[float]:
+    """Per segment: the least share of its friction the segment's supports need at every
+    waypoint (:func:`stability.least_friction_scale` of the plan's contacts and CoMs, grip
+    limits scaled by ``grip``) [-]; inf where a waypoint does not hold at all. Consecutive
+    waypoints with the same contacts (a segment's holds do not move) are solved together."""
     from scenes import GRAVITY
     from sim.limits import scale_limits
     from stability import least_friction_scale
 
+    def same(a, b) -> bool:
+        return len(a) == len(b) and all(
+            x.effector == y.effector and x.mu == y.mu and x.max_force == y.max_force
+            and np.array_equal(x.position, y.position) and np.array_equal(x.normal, y.normal)
+            for x, y in zip(a, b, strict=True))
+
     result = []
     for segment in plan.segments:
-        needs = []
+        groups: list[tuple[tuple, list]] = []
         for waypoint in segment.waypoints:
-            if not waypoint.contacts:
-                needs.append(math.inf)
-                continue
-            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
-                                            finger=grip)
-            needs.append(least_friction_scale(contacts, waypoint.com, plan.mass,
-                                              effector_limits=limits,
-                                              gravity=(0.0, 0.0, -GRAVITY),
-                                              allow_unused_limits=True))
-        result.append(needs)
+            if groups and same(groups[-1][0], waypoint.contacts):
+                groups[-1][1].append(waypoint.com)
+            else:
+                groups.append((waypoint.contacts, [waypoint.com]))
+        need = 0.0
+        for contacts, coms in groups:
+            if not contacts:
+                need = math.inf
+                break
+            scaled, limits = scale_limits(contacts, segment.effector_limits, finger=grip)
+            need = max(need, least_friction_scale(scaled, np.array(coms), plan.mass,
+                                                  effector_limits=limits,
+                                                  gravity=(0.0, 0.0, -GRAVITY),
+                                                  allow_unused_limits=True))
+        result.append(need)
     return result
 
 
@@ -730,7 +742,7 @@ class _Runner:
                 failure=failure if status == "failed" else None, start=start, end=end,
                 predicted_ratio=max(w.strength_ratio for w in segment.waypoints),
                 predicted_ratio_at_torque=max(predicted_at_torque[index]),
-                friction_need=max(friction_need[index]),
+                friction_need=friction_need[index],
                 measured_ratio=max(ratios) if ratios else math.nan,
                 measured_ratio_median=float(np.median(ratios)) if ratios else math.nan,
                 friction_used=_friction_used(own),

@@ -13,10 +13,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
+import numpy as np
+
 from stability.contact import Contact
+from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
-from stability.evaluate import evaluate
-from stability.wrench import DEFAULT_GRAVITY
+from stability.lp import ForceLimitedProblem
+from stability.validation import robot_mass
+from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench, gravity_values
 
 #: Default resolution of the bisection on the friction scale [-].
 FRICTION_TOLERANCE = 1e-3
@@ -37,7 +41,8 @@ def least_friction_scale(
 
     Args:
         contacts: The stance's contacts.
-        com: Centre of mass in the world frame, shape (3,) [m].
+        com: Centre of mass in the world frame, shape (3,), or several, shape (k, 3) [m]:
+            then the share with which the stance holds every one of them (a path's worst).
         mass: Total mass [kg].
         effector_limits: Cap on each named effector's summed normal force [N] (as
             :func:`stability.evaluate`).
@@ -47,9 +52,9 @@ def least_friction_scale(
         allow_unused_limits: As :func:`stability.evaluate`.
 
     Returns:
-        ``s`` in [0, 1]: the stance holds with every ``mu`` times ``s`` and, unless ``s`` is
-        0, not with every ``mu`` times ``s - tolerance``; ``inf`` when it does not hold even
-        with the full friction.
+        ``s`` in [0, 1]: the stance holds (``lp`` strength ratio <= 1) with every ``mu``
+        times ``s`` and, unless ``s`` is 0, not with every ``mu`` times ``s - tolerance``;
+        ``inf`` when it does not hold even with the full friction.
 
     Raises:
         StabilityInputError: an input is invalid (the message names it).
@@ -59,14 +64,28 @@ def least_friction_scale(
     ):
         raise StabilityInputError.for_field("tolerance", tolerance, "a number in (0, 0.1] [-]")
     contacts = list(contacts)
+    coms = np.asarray(com, dtype=float)
+    if coms.ndim == 1:
+        coms = coms[None, :]
+    if coms.ndim != 2 or coms.shape[1] != 3 or not len(coms):
+        raise StabilityInputError.for_field("com", np.shape(com), "shape (3,) or (k, 3) [m]")
+    mass = robot_mass("mass", mass)
+    # the contact set is built once for its reference point and checks; each scale only
+    # changes the friction coefficients
+    base = ContactSet.build(contacts, effector_limits, allow_unused_limits=allow_unused_limits)
+    wrenches = np.array([-disturbance_wrench(c, mass, reference=base.reference,
+                                             gravity=gravity, external_wrench=external_wrench)
+                         for c in coms])
+    g = gravity_values(gravity)
+    weight = mass * math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+    load = max(float(np.max(np.linalg.norm(wrenches[:, :3], axis=1))), weight)
 
     def holds(scale: float) -> bool:
-        scaled = [Contact(c.position, c.normal, c.mu * scale, c.max_force, c.effector)
-                  for c in contacts]
-        verdict = evaluate(scaled, com, mass, method="lp", effector_limits=effector_limits,
-                           gravity=gravity, external_wrench=external_wrench,
-                           allow_unused_limits=allow_unused_limits)
-        return verdict.strength_ratio <= 1.0
+        scaled = ContactSet.build(
+            [Contact(c.position, c.normal, c.mu * scale, c.max_force, c.effector)
+             for c in contacts], effector_limits, allow_unused_limits=allow_unused_limits)
+        problem = ForceLimitedProblem(scaled, load=load if load > 0.0 else None)
+        return all(answer.strength_ratio <= 1.0 for answer in problem.solve_many(wrenches))
 
     if not holds(1.0):
         return math.inf

@@ -93,6 +93,19 @@ def test_a_ladder_stance_agrees_with_an_independent_lp(seed):
     assert checked >= 5  # the draw must exercise friction-limited stances
 
 
+def test_several_coms_need_the_most_any_one_of_them_needs():
+    contacts = ladder_stance(1, mass=48.0, hand_limit=200.0)
+    limits = {"left_hand": 150.0, "right_hand": 150.0}
+    rng = np.random.default_rng(7)
+    coms = np.column_stack([rng.uniform(-0.3, 0.0, 8), rng.uniform(-0.1, 0.1, 8),
+                            rng.uniform(0.6, 0.9, 8)])
+    each = [least_friction_scale(contacts, c, 48.0, effector_limits=limits) for c in coms]
+    together = least_friction_scale(contacts, coms, 48.0, effector_limits=limits)
+    assert together == pytest.approx(max(each), abs=TOLERANCE)
+    with pytest.raises(StabilityInputError, match="com"):
+        least_friction_scale(contacts, np.zeros((2, 2)), 48.0)
+
+
 @pytest.mark.parametrize("tolerance", [0.0, -1e-3, 0.5, float("nan"), True])
 def test_bad_tolerance(tolerance):
     with pytest.raises(StabilityInputError, match="tolerance"):
