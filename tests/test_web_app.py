@@ -165,6 +165,27 @@ def test_app_steps_candidates_drags_the_com_and_moves_joints(caged_scene, solver
         app.close()
 
 
+def test_offsets_along_a_rung_reach_the_stance(caged_scene, solver, server):
+    from web.candidate_panel import stance_text
+    from web.server import ViewerApp
+
+    assert stance_text({"left_hand": "6", "right_hand": "free", "left_foot": "ground"},
+                       {"left_hand": 0.1, "left_foot": 0.2}) == "left_hand=6@0.1,left_foot=ground"
+    stance = caged_scene.parse_stance(
+        "left_hand=6@0.1,right_hand=6,left_foot=2@-0.05,right_foot=2")
+    app = ViewerApp(server, caged_scene, solver=solver, candidates=1)
+    try:
+        panel = app.candidate_panel
+        panel.show_stance(stance)
+        assert panel.along["left_hand"].value == pytest.approx(0.1)
+        assert panel.along["right_hand"].value == 0.0
+        choices = {limb: str(dropdown.value) for limb, dropdown in panel.holds.items()}
+        along = {limb: float(number.value) for limb, number in panel.along.items()}
+        assert caged_scene.parse_stance(stance_text(choices, along)) == stance
+    finally:
+        app.close()
+
+
 def test_app_plays_a_plan(caged_scene, solver, server, plan_file):
     from web.server import ViewerApp
 

@@ -10,6 +10,8 @@ from scenes import LIMBS, OnGround, OnRung, Scene, Stance
 
 FREE = "free"
 GROUND = "ground"
+#: Largest offset along a rung the panel offers [m] (the default ladder is 0.6 m wide).
+ALONG_RANGE = 0.2
 
 
 def hold_options(scene: Scene) -> tuple[str, ...]:
@@ -39,9 +41,18 @@ def hold_text(hold) -> str:
     return str(hold.index)
 
 
-def stance_text(choices: dict[str, str]) -> str:
-    """Dropdown values (limb -> FREE, GROUND or a rung number) as a stance string."""
-    parts = [f"{limb}={value}" for limb, value in choices.items() if value != FREE]
+def stance_text(choices: dict[str, str], along: dict[str, float] | None = None) -> str:
+    """Dropdown values (limb -> FREE, GROUND or a rung number) as a stance string; a rung
+    hold gets ``@ALONG`` when ``along`` gives its limb a non-zero offset along the rung [m]."""
+    along = along or {}
+    parts = []
+    for limb, value in choices.items():
+        if value == FREE:
+            continue
+        offset = float(along.get(limb, 0.0))
+        if value != GROUND and offset != 0.0:
+            value = f"{value}@{offset:g}"
+        parts.append(f"{limb}={value}")
     return ",".join(parts) if parts else ""
 
 
@@ -84,11 +95,16 @@ class CandidatePanel:
         options = hold_options(scene)
         start = default_stance(scene)
         with server.gui.add_folder("Candidate poses"):
-            self.holds = {
-                limb: server.gui.add_dropdown(limb.replace("_", " "), options,
-                                              initial_value=hold_text(start.hold_of(limb)))
-                for limb in LIMBS
-            }
+            self.holds = {}
+            #: Per limb: the hold's offset along its rung [m] (0: the default place).
+            self.along = {}
+            for limb in LIMBS:
+                self.holds[limb] = server.gui.add_dropdown(
+                    limb.replace("_", " "), options,
+                    initial_value=hold_text(start.hold_of(limb)))
+                self.along[limb] = server.gui.add_number(
+                    f"{limb.replace('_', ' ')} along [m]", initial_value=0.0, min=-ALONG_RANGE,
+                    max=ALONG_RANGE, step=0.01)
             self.count = server.gui.add_number("candidates", initial_value=4, min=1, max=12,
                                                step=1)
             self.solve_button = server.gui.add_button("Solve")
@@ -101,7 +117,8 @@ class CandidatePanel:
         @self.solve_button.on_click
         def _(event) -> None:
             choices = {limb: str(dropdown.value) for limb, dropdown in self.holds.items()}
-            on_solve(stance_text(choices), int(self.count.value))
+            along = {limb: float(number.value) for limb, number in self.along.items()}
+            on_solve(stance_text(choices, along), int(self.count.value))
 
         @self.index.on_update
         def _(event) -> None:
@@ -132,6 +149,8 @@ class CandidatePanel:
             self._updating = False
 
     def show_stance(self, stance: Stance) -> None:
-        """Set the dropdowns to ``stance`` (holds shifted along a rung show their rung)."""
+        """Set the dropdowns and offsets to ``stance``."""
         for limb, dropdown in self.holds.items():
-            dropdown.value = hold_text(stance.hold_of(limb))
+            hold = stance.hold_of(limb)
+            dropdown.value = hold_text(hold)
+            self.along[limb].value = hold.along if isinstance(hold, OnRung) else 0.0
