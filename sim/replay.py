@@ -47,7 +47,6 @@ import numpy as np
 from sim.replay_timeline import Phase, Timeline, hold_name, plan_moves
 from sim.replay_verdicts import (
     FAILURE_KINDS,
-    LOADED_LIMB,
     PHASES,
     MoveVerdict,
     ReplayFailure,
@@ -400,7 +399,7 @@ class _Runner:
             from scenes import GRAVITY
 
             #: A limb pressing with this much is loaded: its friction use is measured [N].
-            self.loaded_force = LOADED_LIMB * robot.mass * GRAVITY
+            self.loaded_force = settings.loaded_limb * robot.mass * GRAVITY
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
             if video is not None:
                 from sim.replay_video import VideoRecorder

@@ -17,9 +17,6 @@ from stability.errors import InputError
 FAILURE_KINDS = ("lost_hold", "slipped", "fell", "tracking")
 #: Phases of a segment's replay.
 PHASES = ("pinned", "settle", "open", "track", "close", "final")
-#: A limb's friction use is measured when it presses with at least this share of the robot's
-#: weight [-]: a lightly touching limb's ratio is noise.
-LOADED_LIMB = 0.05
 
 
 class ReplayInputError(SimInputError, InputError):
@@ -67,6 +64,8 @@ class ReplaySettings:
             this long [s], so the placed limb takes its planned share of the load before
             the next limb lets go (measured: kept for good, the placed foot carried nothing
             and slipped when the other foot lifted).
+        loaded_limb: A limb's friction use is measured when it presses with at least this
+            share of the robot's weight [-]: a lightly touching limb's ratio is noise.
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -81,6 +80,7 @@ class ReplaySettings:
     after_failure: float = 0.5
     guarded_place: bool = True
     place_blend: float = 0.5
+    loaded_limb: float = 0.05
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -102,6 +102,10 @@ class ReplaySettings:
         if not isinstance(self.guarded_place, bool):
             raise ReplayInputError.for_field("ReplaySettings.guarded_place",
                                              self.guarded_place, "true or false")
+        if isinstance(self.loaded_limb, bool) or not isinstance(
+            self.loaded_limb, (int, float)) or not 0.0 <= self.loaded_limb < 1.0:
+            raise ReplayInputError.for_field("ReplaySettings.loaded_limb", self.loaded_limb,
+                                             "a share of the weight in [0, 1) [-]")
         for name in ("joint_error_limit", "base_angle_limit"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -122,6 +126,7 @@ class ReplaySettings:
             "after_failure": self.after_failure,
             "guarded_place": self.guarded_place,
             "place_blend": self.place_blend,
+            "loaded_limb": self.loaded_limb,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -160,6 +165,8 @@ class ReplaySettings:
              "a placing limb stops where it touches its hold"),
             ("place_blend", f"{self.place_blend:g} s",
              "then presses onto it as planned, the offset fading over this"),
+            ("loaded_limb", f"{100 * self.loaded_limb:g} % of weight",
+             "friction use is measured on limbs pressing at least this hard"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
         ]
@@ -232,8 +239,8 @@ class ReplaySample:
         forces: Limb -> (summed normal force [N], summed friction force magnitude [N]) the
             engine applied on its contact links.
         friction_use: Limb -> |summed friction| / (mu summed normal force) of its contact
-            points, for a limb pressing with at least :data:`LOADED_LIMB` of the weight [-]
-            (1: the limb slides).
+            points, for a limb pressing with at least ``ReplaySettings.loaded_limb`` of the
+            weight [-] (1: the limb slides).
     """
 
     time: float

@@ -114,9 +114,12 @@ def test_bad_settings():
         ReplaySettings(joint_error_limit=0.0)
     with pytest.raises(ReplayInputError, match="physics"):
         ReplaySettings(physics={"time_step": 0.001})
+    for share in (-0.1, 1.0, float("nan"), True):
+        with pytest.raises(ReplayInputError, match="loaded_limb"):
+            ReplaySettings(loaded_limb=share)
     names = [row[0] for row in ReplaySettings().describe()]
     for name in ("joint_error_limit", "slip_distance", "lost_after", "drift_limit",
-                 "finger_time", "time_step"):
+                 "finger_time", "time_step", "loaded_limb"):
         assert name in names
 
 
