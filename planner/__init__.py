@@ -58,6 +58,7 @@ _LAZY: dict[str, str] = {
     "feet_on_rung": "planner.sequence",
     "gait_moves": "planner.sequence",
     "build_plan": "planner.assemble",
+    "segment_friction_needs": "planner.friction",
     "validate_plan": "planner.validate",
     "PlanReport": "planner.validate",
     "Violation": "planner.validate",

@@ -220,40 +220,13 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
 
 
 def friction_needs(plan, grip: float) -> list[float]:
-    """Per segment: the least share of its friction the segment's supports need at every
-    waypoint (:func:`stability.least_friction_scale` of the plan's contacts and CoMs, grip
-    limits scaled by ``grip``) [-]; inf where a waypoint does not hold at all. Consecutive
-    waypoints with the same contacts (a segment's holds do not move) are solved together."""
-    from scenes import GRAVITY
+    """Per segment: its friction need (:func:`planner.segment_friction_needs`) with the grip
+    limits scaled by ``grip`` (Eq 7) [-]."""
+    from planner import segment_friction_needs
     from sim.limits import scale_limits
-    from stability import least_friction_scale
 
-    def same(a, b) -> bool:
-        return len(a) == len(b) and all(
-            x.effector == y.effector and x.mu == y.mu and x.max_force == y.max_force
-            and np.array_equal(x.position, y.position) and np.array_equal(x.normal, y.normal)
-            for x, y in zip(a, b, strict=True))
-
-    result = []
-    for segment in plan.segments:
-        groups: list[tuple[tuple, list]] = []
-        for waypoint in segment.waypoints:
-            if groups and same(groups[-1][0], waypoint.contacts):
-                groups[-1][1].append(waypoint.com)
-            else:
-                groups.append((waypoint.contacts, [waypoint.com]))
-        need = 0.0
-        for contacts, coms in groups:
-            if not contacts:
-                need = math.inf
-                break
-            scaled, limits = scale_limits(contacts, segment.effector_limits, finger=grip)
-            need = max(need, least_friction_scale(scaled, np.array(coms), plan.mass,
-                                                  effector_limits=limits,
-                                                  gravity=(0.0, 0.0, -GRAVITY),
-                                                  allow_unused_limits=True))
-        result.append(need)
-    return result
+    return segment_friction_needs(
+        plan, lambda contacts, limits: scale_limits(contacts, limits, finger=grip))
 
 
 def _friction_used(samples) -> float:

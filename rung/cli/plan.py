@@ -77,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         get_planner,
         save_plan,
         seed_ompl,
+        segment_friction_needs,
     )
     from rung.cli.common import add_row, output_file, table
     from rung.cli.scene_args import load_scene_from_args
@@ -134,21 +135,28 @@ def run(args: argparse.Namespace) -> int:
     plan = build_plan(scene, climb, scene_name=args.scene, overrides=args.overrides)
     save_plan(plan, out)
     console = Console()
+    console = Console(width=max(console.width, 100))  # the summary is wide; never squeeze
     reserve = ("" if args.friction_scale == 1.0
                else f", every state stable at {args.friction_scale:g} mu")
     summary = table(f"plan: {len(plan.moves)} moves, {plan.duration:.1f} s of motion, "
                     f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)"
                     f"{reserve}",
-                    ["move", "limb", "to", "status", "plan [s]", "max ratio", "min clear [mm]"],
-                    right=("move", "plan [s]", "max ratio", "min clear [mm]"))
+                    ["move", "limb", "to", "status", "plan [s]", "max ratio", "friction need",
+                     "min clear [mm]"],
+                    right=("move", "plan [s]", "max ratio", "friction need", "min clear [mm]"))
     stances = climb.stances
+    needs = segment_friction_needs(plan)
     for index, move in enumerate(plan.moves):
         target = (str(stances[move.to_stance].hold_of(move.limb))
                   if move.to_stance is not None else "-")
+        need = (max(needs[move.segments[0]:move.segments[1] + 1])
+                if move.segments is not None else None)
         add_row(summary, str(index + 1), move.limb, target, move.status,
                 _number(move.planning_time, digits=1), _number(move.max_strength_ratio),
-                _number(move.min_clearance, 1000.0, 1))
+                _number(need), _number(move.min_clearance, 1000.0, 1))
     console.print(summary)
+    console.print("friction need: the least share of each mu with which the move's supports "
+                  "hold at every waypoint (1: all of it)", markup=False)
     console.print(f"wrote {out}")
     if not climb.success:
         err.print(f"rung plan: not planned: {climb.failure_text()}")
