@@ -13,6 +13,9 @@ from stability import Contact, evaluate, least_friction_scale
 from stability.examples import ladder_stance
 
 MASS = 48.0
+#: A configuration for the plan file's checks (base at the origin, one joint); the need
+#: depends only on the contacts and the CoM.
+Q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0])
 LIMITS = {"left_hand": 150.0, "right_hand": 150.0}
 FOUR = PlanStance({"left_hand": PlanHold(rung=6), "right_hand": PlanHold(rung=6),
                    "left_foot": PlanHold(rung=2), "right_foot": PlanHold(rung=2)})
@@ -23,7 +26,7 @@ def _segment(contacts, coms, start: float = 0.0) -> Segment:
     for k, com in enumerate(coms):
         ratio = evaluate(contacts, com, MASS, effector_limits=LIMITS,
                          gravity=(0.0, 0.0, -GRAVITY)).strength_ratio
-        waypoints.append(Waypoint(t=start + 0.1 * k, q=np.array([0, 0, 0, 0, 0, 0, 1.0, 0.0]), com=np.asarray(com),
+        waypoints.append(Waypoint(t=start + 0.1 * k, q=Q, com=np.asarray(com),
                                   strength_ratio=ratio, clearance=0.05,
                                   contacts=tuple(contacts)))
     return Segment(kind="shift", moving_limb=None, stance=0, support=FOUR,
@@ -31,8 +34,8 @@ def _segment(contacts, coms, start: float = 0.0) -> Segment:
 
 
 def _plan(segments) -> Plan:
-    return Plan(scene="ladder_caged", overrides=(), parameters={}, mass=MASS, joint_names=("waist_yaw",),
-                stances=(FOUR,), segments=tuple(segments))
+    return Plan(scene="ladder_caged", overrides=(), parameters={}, mass=MASS,
+                joint_names=("waist_yaw",), stances=(FOUR,), segments=tuple(segments))
 
 
 def test_a_segments_need_is_its_worst_waypoints():
