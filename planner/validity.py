@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
+import weakref
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -177,6 +179,27 @@ class StateMetrics:
 # -- the checker --------------------------------------------------------------------------------
 
 
+class _SharedCheckers(threading.local):
+    """Per thread: the collision checker of each scene, shared by that thread's validity
+    checkers (a query applies its own whitelist and margin first, so sharing is safe within
+    a thread; other threads get their own)."""
+
+    def __init__(self) -> None:
+        self.by_scene: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+_SHARED = _SharedCheckers()
+
+
+def _collision_checker(scene: Scene) -> CollisionChecker:
+    checker = _SHARED.by_scene.get(scene)
+    if checker is None:
+        checker = CollisionChecker(scene.robot, scene.world)
+        _SHARED.by_scene[scene] = checker
+    return checker
+
+
+
 class ValidityChecker:
     """Validity of configurations for one support.
 
@@ -197,7 +220,8 @@ class ValidityChecker:
             times this, in (0, 1] [-]: the share of the friction a plan may rely on. The
             contacts and :meth:`metrics` keep the scene's coefficients.
 
-    Not thread-safe: queries write the checker's pinocchio data.
+    Not thread-safe: queries write the checker's pinocchio data (the collision geometry is
+    shared by the checkers of one scene in one thread; each thread gets its own).
 
     Raises:
         PlannerInputError: a bad method, margin, stance or reference (the reference's holding
@@ -251,8 +275,9 @@ class ValidityChecker:
         self.lower = self.model.lowerPositionLimit[7:].copy()
         self.upper = self.model.upperPositionLimit[7:].copy()
         self.joint_names = robot.joint_names
-        # collisions: a checker of our own, so its whitelist is set once
-        self.collision = CollisionChecker(robot, scene.world)
+        # collisions: one geometry checker per scene and thread (building one takes tens of
+        # milliseconds), this support's whitelist prepared on it once
+        self.collision = _collision_checker(scene)
         self.allowed = scene.allowed_pairs(stance) | (
             scene.allowed_pairs(whitelist) if whitelist is not None else frozenset())
         self._prepared = self.collision.for_pairs(self.allowed)
