@@ -247,7 +247,7 @@ class MovePlanner:
         attempts = 0
         last: MoveFailure | None = None
         try:
-            three = ValidityChecker(scene, support, reference=q, friction_scale=self._friction)
+            three = self._checker(support, q)
         except Exception as error:  # contacts could not be extracted at q
             failure = MoveFailure(limb, str(stance), str(target), "goal", "invalid",
                                   f"the support of the move cannot be built at the current "
@@ -291,14 +291,19 @@ class MovePlanner:
 
     # -- steps -------------------------------------------------------------------------------
 
+    def _checker(self, support: Stance, reference: np.ndarray,
+                 whitelist: Stance | None = None) -> ValidityChecker:
+        """A margin-0 checker of ``support`` with its holds as at ``reference``, at the
+        motions' friction share."""
+        return ValidityChecker(self.scene, support, reference=reference, whitelist=whitelist,
+                               friction_scale=self._friction)
+
     def _fail(self, limb, source, target, step, kind, reason, **extra) -> _Failed:
         return _Failed(MoveFailure(limb, str(source), str(target), step, kind, reason, **extra))
 
     def _goal(self, q, target, spec, three, limb, stance) -> np.ndarray:
         support = stance.with_hold(limb, None)
-        arrived = ValidityChecker(self.scene, support, reference=q,
-                                  whitelist=Stance(**{limb: target.hold_of(limb)}),
-                                  friction_scale=self._friction)
+        arrived = self._checker(support, q, Stance(**{limb: target.hold_of(limb)}))
         # warm start from the current configuration first, the IK's own seed second (the
         # holds' targets are the same, and the goal is snapped onto the current holds);
         # without the balance region last: the goal must still be stable on the three holds
@@ -356,7 +361,7 @@ class MovePlanner:
         if three.com_distance(com) <= -self.options.balance_inside:
             return None
         balanced = None
-        four = ValidityChecker(self.scene, stance, reference=q, friction_scale=self._friction)
+        four = self._checker(stance, q)
         solution = self.solver.solve(stance, seed_q=q, spec=spec, balance=three.region)
         candidates = []
         if solution.success or self._near_miss(solution):
@@ -389,9 +394,8 @@ class MovePlanner:
                              f"after the shift the CoM is still {1000 * distance:.1f} mm "
                              f"outside the region of {stance.with_hold(limb, None)}",
                              com_distance=distance)
-        checker = ValidityChecker(self.scene, stance, reference=q,
-                                  friction_scale=self._friction)
-        return PlannedSegment("shift", None, stance, None, result.path, checker)
+        # the four-point checker that chose the balanced posture also passed every waypoint
+        return PlannedSegment("shift", None, stance, None, result.path, four)
 
     def _onto(self, q, stance, holds_q) -> np.ndarray | None:
         """``q`` projected onto ``stance``'s holds as they are at ``holds_q`` (None when the
@@ -446,11 +450,9 @@ class MovePlanner:
     def _guarded(self, q, support, limb, holding, kind, other) -> PlannedSegment:
         """The lift (``kind="lift"``, from ``q`` on ``holding``'s hold of ``limb``) or the
         place (``kind="place"``, ``q`` on the new hold, the path reversed)."""
-        scene = self.scene
         hold = holding.hold_of(limb)
         whitelist = Stance(**{limb: hold})
-        checker = ValidityChecker(scene, support, reference=q, whitelist=whitelist,
-                                  friction_scale=self._friction)
+        checker = self._checker(support, q, whitelist)
         source, target = (holding, other) if kind == "lift" else (other, holding)
         reason = checker.explain(q)
         if reason is not None:
@@ -506,7 +508,7 @@ class MovePlanner:
         # check (its hold no longer whitelisted): as far as it stays valid, up to
         # hand_retreat (the swing's planner does the rest)
         if limb in ("left_hand", "right_hand") and self.options.hand_retreat > 0.0:
-            strict = ValidityChecker(scene, support, reference=q, friction_scale=self._friction)
+            strict = self._checker(support, q)
             for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0):
                 back = -self._forward * self.options.hand_retreat * fraction
                 try:
@@ -597,9 +599,8 @@ class MovePlanner:
                     detail=result.detail)
                 return None
             path += list(result.path if not path else result.path[1:])
-        checker = ValidityChecker(self.scene, support, reference=start,
-                                  friction_scale=self._friction)
-        return PlannedSegment("swing", limb, support, None, tuple(path), checker)
+        return PlannedSegment("swing", limb, support, None, tuple(path),
+                              self._checker(support, start))
 
     def _via(self, start, goal, support, limb) -> np.ndarray | None:
         """A valid configuration with the support's holds as at ``start`` and the swinging
@@ -611,8 +612,7 @@ class MovePlanner:
         layout = StateLayout(scene, start)
         limbs = [name for name, _ in support.items()]
         kinematics = HoldKinematics(scene, layout, limbs + [limb], start)
-        strict = ValidityChecker(scene, support, reference=start,
-                                 friction_scale=self._friction)
+        strict = self._checker(support, start)
         middle = pin.SE3.Interpolate(pin.SE3(T_start), pin.SE3(T_goal), 0.5)
         x_start, x_goal = layout.from_configuration(start), layout.from_configuration(goal)
         model = scene.model
