@@ -4,6 +4,7 @@ catches a plan edited to hold a colliding and an unstable waypoint (exit 1)."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -163,9 +164,12 @@ def test_a_failed_move_writes_the_partial_plan_and_exits_1(tmp_path, capsys):
                  "--out", str(out)])
     assert code == 1
     err = capsys.readouterr().err
-    assert "not planned" in err and "swing failed" in err
+    # Which segment runs out of time first depends on the machine's speed: a shift may or
+    # may not find its path within 1 ms, the swing never does.
+    timed_out = re.compile(r"(shift|swing) failed \(timeout\)")
+    assert "not planned" in err and timed_out.search(err), err
     data = json.loads(out.read_text())
     assert data["complete"] is False
-    assert "swing failed" in data["failure"]
+    assert timed_out.search(data["failure"]), data["failure"]
     assert data["moves"][-1]["status"] == "failed"
     assert main(["validate", str(out)]) == 0  # what was planned is valid (here: nothing)
