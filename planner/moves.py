@@ -68,6 +68,11 @@ class MoveOptions:
         balance_inside: A shift is made when the CoM is less than this far inside the
             three-point region [m].
         shift_inside: A shift brings the CoM this far inside the region [m].
+        friction_reserve: When below the motions' ``friction_scale``, each move is first
+            planned with every state stable at this share of each mu, and only when that
+            fails at the motions' own share: where the geometry allows it, a plan then keeps
+            friction in reserve for what the plan does not model (a controller's force
+            errors, the swing's dynamics). None: no such first attempt.
         motion: Options of the constrained motions.
     """
 
@@ -80,6 +85,7 @@ class MoveOptions:
     swing_attempts: int = 1
     balance_inside: float = 0.03
     shift_inside: float = 0.04
+    friction_reserve: float | None = None
     motion: MotionOptions = field(default_factory=MotionOptions)
 
     def __post_init__(self) -> None:
@@ -91,6 +97,13 @@ class MoveOptions:
                 raise PlannerInputError(name, value, "an integer >= 1")
         if not isinstance(self.motion, MotionOptions):
             raise PlannerInputError("motion", self.motion, "a MotionOptions")
+        if self.friction_reserve is not None and (
+            isinstance(self.friction_reserve, bool)
+            or not isinstance(self.friction_reserve, (int, float))
+            or not 0.0 < self.friction_reserve <= 1.0
+        ):
+            raise PlannerInputError("friction_reserve", self.friction_reserve,
+                                    "None or a share of mu in (0, 1] [-]")
 
 
 @dataclass(frozen=True)
@@ -216,6 +229,16 @@ class MovePlanner:
         self.motion = MotionPlanner(scene, self.options.motion)
         #: Share of the friction every checked state may rely on (the motions' option).
         self._friction = self.options.motion.friction_scale
+        reserve = self.options.friction_reserve
+        #: The planner tried first, at the friction reserve (None: no reserve).
+        self._reserved: MovePlanner | None = None
+        if reserve is not None and reserve < self._friction:
+            from dataclasses import replace
+
+            self._reserved = MovePlanner(
+                scene, replace(self.options, friction_reserve=None,
+                               motion=replace(self.options.motion, friction_scale=reserve)),
+                solver=self.solver)
         from ik import LadderFrame
 
         self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
@@ -236,6 +259,21 @@ class MovePlanner:
             limb: The limb to move.
             hold: Its new hold (``scenes.OnRung`` or ``scenes.OnGround``).
         """
+        if self._reserved is not None:
+            first = self._reserved.plan(q, stance, limb, hold)
+            if first.failure is None:
+                return first
+            logger.info("%s -> %s: no plan keeping %g of mu in reserve (%s); planning with "
+                        "%g of mu", limb, hold, 1.0 - self._reserved._friction,
+                        first.failure.describe(), self._friction)
+            own = self._plan(q, stance, limb, hold)
+            from dataclasses import replace
+
+            return replace(own, planning_time=own.planning_time + first.planning_time,
+                           attempts=own.attempts + first.attempts)
+        return self._plan(q, stance, limb, hold)
+
+    def _plan(self, q: np.ndarray, stance: Stance, limb: str, hold) -> MoveResult:
         began = time.perf_counter()
         scene = self.scene
         q = scene.robot.check_configuration(q).copy()

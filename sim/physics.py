@@ -215,10 +215,28 @@ class Simulation:
             pybullet.stepSimulation(physicsClientId=self.client)
         self.time += steps * self.settings.time_step
 
-    def track(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
+    def track(self, positions: np.ndarray, velocities: np.ndarray | None = None,
+              slots: np.ndarray | None = None) -> None:
         """Move every servo's target to ``positions`` [rad], in :attr:`servo_joints` order,
         shape (n,), with velocity targets ``velocities`` [rad/s] (zero when None); the torque
-        limits stay those set at construction."""
+        limits stay those set at construction. ``slots`` (indices into :attr:`servo_joints`)
+        limits this to those servos; the others keep their mode."""
+        if slots is not None:
+            slots = np.asarray(slots, dtype=int)
+            positions = np.asarray(positions, dtype=float)[slots]
+            velocities = None if velocities is None else np.asarray(velocities, float)[slots]
+            indices = [self._joint_indices[i] for i in slots]
+            forces = [self._servo_forces[i] for i in slots]
+            count = len(indices)
+            pybullet.setJointMotorControlArray(
+                self.loaded.robot, indices, pybullet.POSITION_CONTROL,
+                targetPositions=positions.tolist(),
+                targetVelocities=(np.zeros(count) if velocities is None
+                                  else velocities).tolist(),
+                forces=forces, positionGains=[self.settings.position_gain] * count,
+                velocityGains=[self.settings.velocity_gain] * count,
+                physicsClientId=self.client)
+            return
         count = len(self._joint_indices)
         positions = np.asarray(positions, dtype=float)
         velocities = np.zeros(count) if velocities is None else np.asarray(velocities, float)

@@ -1,10 +1,16 @@
 """Replay a planned climb (``rung.plan/1``) in PyBullet, with a verdict per segment and move.
 
 The plan meets a world it was not planned in. The robot starts pinned in the plan's first
-waypoint (servos and the holding hands' fingers settle), the pin is released, and the joint
-servos (torque-limited, position control with velocity feed-forward) track the plan's
-time-parameterised waypoints, linearly interpolated at every physics step. The base is not
-actuated: only the contacts hold and move it.
+waypoint (servos and the holding hands' fingers settle), the pin is released, and the joints
+track the plan's time-parameterised waypoints, linearly interpolated at every physics step.
+The base is not actuated: only the contacts hold and move it. By default
+(``ReplaySettings.control = "force"``) the hips and shoulders are torque-controlled
+(:mod:`sim.force_control`): gravity compensation, minus the Jacobian-transposed wrenches of
+the plan's contact forces in the distribution that needs the least friction, plus a joint
+PD; where the support changes, that commanded load moves from the old support's share to
+the new one's over ``load_time`` before the limb lets go (and after it arrives). The other
+joints, and every joint with ``control = "position"``, are torque-limited position servos
+with velocity feed-forward.
 
 Fingers: a hand that leaves its hold opens its fingers (to their lower limits) first, while
 the arm holds the segment's first waypoint for ``finger_time``; a hand that arrives closes
@@ -374,6 +380,24 @@ class _Runner:
             #: A limb pressing with this much is loaded: its friction use is measured [N].
             self.loaded_force = settings.loaded_limb * robot.mass * GRAVITY
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
+            self.control = None
+            if settings.control == "force":
+                from sim.force_control import ContactForceControl
+
+                self.control = ContactForceControl(
+                    scene, sim, self.joints, saturation=settings.control_saturation,
+                    omega=settings.control_bandwidth, damping=settings.control_damping)
+                torqued = set(self.control.joints)
+                #: servo slots still position-controlled: the fingers and the light joints
+                self.position_slots = np.array(
+                    [i for i, n in enumerate(servo) if n not in torqued], dtype=int)
+                self.torque_slots = np.array(
+                    [servo.index(n) for n in self.control.joints], dtype=int)
+                logger.info("force control: %d joints torque-controlled, position servos "
+                            "on %s", len(torqued), ", ".join(self.control.light) or "none")
+                self.limb_of_effector = _effector_limbs(robot.limbs)
+                self._loads: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+                self.grip = 1.0
             if video is not None:
                 from sim.replay_video import VideoRecorder
 
@@ -477,11 +501,69 @@ class _Runner:
         self.frozen[limb] = targets[self.limb_slots[limb]].copy()
         logger.debug("guarded place: %s touched down at %.3f s", limb, t)
 
+    def _command(self, t: float, targets: np.ndarray, velocities: np.ndarray) -> None:
+        """Drive the joints towards ``targets``: every servo (position control), or the
+        fingers' servos and the body's torques (force control)."""
+        if self.control is None:
+            self.simulation.track(targets, velocities)
+            return
+        self.simulation.track(targets, velocities, slots=self.position_slots)
+        first, second, weight = self.timeline.knot_weights(t)
+        a, b = self._load(first), self._load(second)
+        wrenches = {}
+        for limb in set(a) | set(b):
+            wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
+                              + weight * b.get(limb, np.zeros(6)))
+        self.control.apply(targets[self.torque_slots], velocities[self.torque_slots],
+                           wrenches)
+
+    def _load(self, knot: tuple[int, int]) -> dict[str, np.ndarray]:
+        """Per limb: the wrench (force [N], moment about the world origin [N m]) the plan's
+        contacts of waypoint ``knot`` carry in the least-norm distribution at the plan's CoM
+        (:func:`stability.distribution.distribute_forces`; cached)."""
+        if knot not in self._loads:
+            from dataclasses import replace
+
+            from scenes import GRAVITY
+            from sim.limits import scale_limits
+            from stability import least_friction_scale
+            from stability.distribution import distribute_forces
+
+            segment = self.plan.segments[knot[0]]
+            waypoint = segment.waypoints[knot[1]]
+            loads: dict[str, np.ndarray] = {}
+            if waypoint.contacts:
+                contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
+                                                finger=self.grip)
+                gravity = (0.0, 0.0, -GRAVITY)
+                # the distribution that needs the least friction: at the least friction
+                # scale every contact's use is at most that share of its mu
+                least = least_friction_scale(contacts, waypoint.com, self.plan.mass,
+                                             effector_limits=limits, gravity=gravity,
+                                             allow_unused_limits=True)
+                if math.isfinite(least):
+                    contacts = [replace(c, mu=c.mu * max(least, 1e-3)) for c in contacts]
+                found = distribute_forces(contacts, waypoint.com, self.plan.mass,
+                                          effector_limits=limits, gravity=gravity,
+                                          allow_unused_limits=True)
+                if found is None:
+                    logger.info("force control: no force distribution holds segment %d "
+                                "waypoint %d; commanding gravity compensation only", *knot)
+                else:
+                    for contact, force in zip(found.contacts, found.forces, strict=True):
+                        limb = self.limb_of_effector(contact.effector)
+                        wrench = loads.setdefault(limb, np.zeros(6))
+                        wrench[:3] += force
+                        wrench[3:] += np.cross(contact.position, force)
+            self._loads[knot] = loads
+        return self._loads[knot]
+
     # -- the loop --------------------------------------------------------------------------
 
     def run(self, predictions, grip: float) -> ReplayResult:
         from sim.hold import online_strength_ratio
 
+        self.grip = grip
         sim = self.simulation
         physics = self.settings.physics
         dt = physics.time_step
@@ -510,7 +592,7 @@ class _Runner:
                 phase_index = timeline.phase_at(t, phase_index)
                 self._guard(t, previous, timeline.phases[phase_index])
                 _, targets, velocities, _ = self._targets(t, timeline.phases[phase_index])
-                sim.track(targets, velocities)
+                self._command(t, targets, velocities)
             sim.step()
             steps += 1
             t_after = (steps - pin_steps) * dt
@@ -758,6 +840,21 @@ class _Runner:
             plan_duration=plan.duration, simulated_time=simulated, wall_time=wall,
             steps=steps,
         )
+
+
+def _effector_limbs(limbs) -> Callable[[str], str]:
+    """effector name -> its limb: the limb's own name, or it followed by ``_`` and a part
+    (``left_hand_fingers``)."""
+    names = sorted(limbs, key=len, reverse=True)
+
+    def limb_of(effector: str) -> str:
+        for name in names:
+            if effector == name or effector.startswith(name + "_"):
+                return name
+        raise ReplayInputError.for_field("contacts.effector", effector,
+                                         f"an effector of a limb ({', '.join(sorted(limbs))})")
+
+    return limb_of
 
 
 def _pace(wall_start: float, simulated: float) -> None:

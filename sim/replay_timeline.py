@@ -58,6 +58,10 @@ def plan_moves(plan) -> list[tuple[str | None, int, int]]:
     return moves
 
 
+def _limbs(stance) -> frozenset[str]:
+    return frozenset(limb for limb, _ in stance.items())
+
+
 class Timeline:
     """The plan's waypoints on the replay's clock, with the finger pauses inserted."""
 
@@ -80,39 +84,64 @@ class Timeline:
         times: list[float] = []
         plan_times: list[float] = []
         qs: list[np.ndarray] = []
+        knots: list[tuple[int, int]] = []  # (segment, waypoint) whose contacts load there
         phases: list[Phase] = []
         clock = 0.0
         offset = 0.0  # replay time minus plan time
         w0 = first.waypoints[0]
 
-        def hold(q: np.ndarray, plan_t: float, duration: float) -> None:
+        def hold(q: np.ndarray, plan_t: float, duration: float, start: tuple[int, int],
+                 end: tuple[int, int] | None = None) -> None:
+            """Hold ``q``; the commanded contact loads move from waypoint ``start``'s to
+            ``end``'s (a load transfer) over the pause."""
             nonlocal clock, offset
             times.extend([clock, clock + duration])
             plan_times.extend([plan_t, plan_t])
             qs.extend([q, q])
+            knots.extend([start, start if end is None else end])
             clock += duration
             offset += duration
 
+        transfer = settings.load_time if settings.control == "force" else 0.0
+
         start_support = support_of(scene, start_stance)
         offset = -w0.t
-        hold(w0.q, w0.t, settings.settle_time)
+        hold(w0.q, w0.t, settings.settle_time, (0, 0))
         phases.append(Phase("settle", 0, 0.0, clock, start_support, dict(state)))
         for index, segment in enumerate(segments):
             support = support_of(scene, segment.support)
             limb = segment.moving_limb
+            first_knot = (index, 0)
+            previous = segments[index - 1] if index > 0 else None
+            if transfer > 0 and previous is not None and (
+                    _limbs(previous.support) != _limbs(segment.support)):
+                # the load moves from the previous segment's end to this segment's start,
+                # while every limb of either support holds
+                begin = clock
+                w = segment.waypoints[0]
+                hold(w.q, w.t, transfer, (index - 1, len(previous.waypoints) - 1), first_knot)
+                both = support_of(scene, previous.support) | support
+                if previous.kind == "place":
+                    both |= support_of(scene, previous.whitelist)
+                if limb is not None and segment.kind == "lift":
+                    both |= support_of(scene, segment.whitelist)
+                name = "unload" if limb is not None and segment.kind == "lift" else "load"
+                phases.append(Phase(name, index, begin, clock, both, dict(state)))
             if limb in hands and state[limb] == "hold":
                 begin = clock
-                hold(segment.waypoints[0].q, segment.waypoints[0].t, settings.finger_time)
+                hold(segment.waypoints[0].q, segment.waypoints[0].t, settings.finger_time,
+                     first_knot)
                 state[limb] = "open"
                 phases.append(Phase("open", index, begin, clock, support, dict(state)))
             begin = clock
-            for waypoint in segment.waypoints:
+            for k, waypoint in enumerate(segment.waypoints):
                 t = waypoint.t + offset
                 if times and t < times[-1]:
                     t = times[-1]
                 times.append(t)
                 plan_times.append(waypoint.t)
                 qs.append(waypoint.q)
+                knots.append((index, k))
             clock = times[-1]
             phases.append(Phase("track", index, begin, clock, support, dict(state)))
             following = segments[index + 1] if index + 1 < len(segments) else None
@@ -131,7 +160,8 @@ class Timeline:
                     None if arrival is None or arrival.ground else arrival.rung)
                 begin = clock
                 last = segment.waypoints[-1]
-                hold(last.q, last.t, settings.finger_time)
+                hold(last.q, last.t, settings.finger_time,
+                     (index, len(segment.waypoints) - 1))
                 state[limb] = "hold"
                 self.grasp_q[limb].append((begin, grasp))
                 phases.append(Phase("close", index, begin, clock, support, dict(state)))
@@ -143,12 +173,15 @@ class Timeline:
                 final_support[limb] = hold_name(scene, hold_)
         last = last_segment.waypoints[-1]
         begin = clock
-        hold(last.q, last.t, settings.final_hold)
+        hold(last.q, last.t, settings.final_hold,
+             (len(segments) - 1, len(last_segment.waypoints) - 1))
         phases.append(Phase("final", len(segments) - 1, begin, clock, final_support,
                              dict(state)))
         self.times = np.array(times)
         self.plan_times = np.array(plan_times)
         self.q = np.array(qs)
+        #: (segment, waypoint) of every knot: whose contacts the commanded loads are
+        self.knots = knots
         self.phases = phases
         self.duration = clock
 
@@ -188,3 +221,15 @@ class Timeline:
             if t >= begin - 1e-12:
                 chosen = index
         return chosen, self.grasp_q[hand][chosen][1], self.grasp_rung[hand][chosen]
+
+    def knot_weights(self, t: float) -> tuple[tuple[int, int], tuple[int, int], float]:
+        """The two knots around replay time ``t`` and the weight of the second [-]."""
+        times = self.times
+        if t <= times[0]:
+            return self.knots[0], self.knots[0], 0.0
+        if t >= times[-1]:
+            return self.knots[-1], self.knots[-1], 0.0
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        span = times[k + 1] - times[k]
+        s = 1.0 if span <= 0 else (t - times[k]) / span
+        return self.knots[k], self.knots[k + 1], float(s)

@@ -16,7 +16,9 @@ from stability.errors import InputError
 #: What a failed replay ran into, most specific first.
 FAILURE_KINDS = ("lost_hold", "slipped", "fell", "tracking")
 #: Phases of a segment's replay.
-PHASES = ("pinned", "settle", "open", "track", "close", "final")
+PHASES = ("pinned", "settle", "unload", "open", "track", "close", "load", "final")
+#: How the replay drives the body joints (see :class:`ReplaySettings`).
+CONTROLS = ("position", "force")
 
 
 class ReplayInputError(SimInputError, InputError):
@@ -66,6 +68,21 @@ class ReplaySettings:
             and slipped when the other foot lifted).
         loaded_limb: A limb's friction use is measured when it presses with at least this
             share of the robot's weight [-]: a lightly touching limb's ratio is noise.
+        control: "force" (default): the hips and shoulders (the joints heavy enough for a
+            stiff torque loop at 1 ms) are torque-controlled to command the plan's contact
+            forces, the other joints stay on their servos (:mod:`sim.force_control`);
+            "position": every joint on PyBullet's stiff position servos, and the engine's
+            solver shares the load between the holds (measured on the default climb: 8 of
+            14 moves alone complete, 11 of 14 with "force").
+        load_time: Force control only: where the supporting limbs change, the commanded
+            load moves from the old support's share to the new one's over this long,
+            while every limb of both holds [s].
+        control_saturation: Force control only: a joint's PD alone reaches its torque limit
+            at this tracking error [rad].
+        control_bandwidth: Force control only: highest natural frequency of a joint's PD on
+            its own inertia [rad/s] (measured at 1 ms steps: 300 holds a released stance
+            within 1 mm, 100 drifts 3 mm; above 1000 the explicit step diverges).
+        control_damping: Force control only: damping ratio of the joint PD [-].
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -81,12 +98,27 @@ class ReplaySettings:
     guarded_place: bool = True
     place_blend: float = 0.5
     loaded_limb: float = 0.05
+    control: str = "force"
+    load_time: float = 0.5
+    control_saturation: float = 0.05
+    control_bandwidth: float = 300.0
+    control_damping: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
             raise ReplayInputError.for_field("physics", self.physics, "a SimSettings")
+        if self.control not in CONTROLS:
+            raise ReplayInputError.for_field("ReplaySettings.control", self.control,
+                                             f"one of {', '.join(CONTROLS)}")
+        for name in ("control_saturation", "control_bandwidth", "control_damping"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                math.isfinite(value) and value > 0
+            ):
+                raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
+                                                 "a finite number > 0 [rad/s or -]")
         for name in ("settle_time", "finger_time", "final_hold", "tracking_after",
-                     "after_failure", "grasp_squeeze", "place_blend"):
+                     "after_failure", "grasp_squeeze", "place_blend", "load_time"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                 math.isfinite(value) and value >= 0
@@ -127,6 +159,11 @@ class ReplaySettings:
             "guarded_place": self.guarded_place,
             "place_blend": self.place_blend,
             "loaded_limb": self.loaded_limb,
+            "control": self.control,
+            "load_time": self.load_time,
+            "control_saturation": self.control_saturation,
+            "control_bandwidth": self.control_bandwidth,
+            "control_damping": self.control_damping,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -135,7 +172,10 @@ class ReplaySettings:
         return [
             ("time_step", f"{p.time_step * 1e3:g} ms", "the paper's ODE setup used 1 ms"),
             ("solver_iterations", f"{p.solver_iterations}", "contact forces converge"),
-            ("control", "every step", "servo targets interpolated at every physics step"),
+            ("control_rate", "every step", "servo targets interpolated at every physics step"),
+            ("control", self.control,
+             "stiff position servos" if self.control == "position"
+             else "torque control commanding the plan's contact forces"),
             ("pin_time", f"{p.pin_time:g} s", "servos and fingers settle while pinned"),
             ("settle_time", f"{self.settle_time:g} s",
              "contacts settle after release before the plan's clock starts"),
@@ -167,6 +207,14 @@ class ReplaySettings:
              "then presses onto it as planned, the offset fading over this"),
             ("loaded_limb", f"{100 * self.loaded_limb:g} % of weight",
              "friction use is measured on limbs pressing at least this hard"),
+            *([("load_time", f"{self.load_time:g} s",
+                "the commanded load moves between supports over this"),
+               ("control_saturation", f"{self.control_saturation:g} rad",
+                "a joint's PD alone reaches its torque limit at this error"),
+               ("control_bandwidth", f"{self.control_bandwidth:g} rad/s",
+                "highest PD natural frequency on a joint's own inertia"),
+               ("control_damping", f"{self.control_damping:g}", "joint PD damping ratio")]
+              if self.control == "force" else []),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
         ]

@@ -209,6 +209,35 @@ def test_fingers_open_before_a_hand_leaves_and_close_when_it_arrives(caged_scene
     assert plan_t == pytest.approx(0.5)
 
 
+def test_force_control_moves_the_load_between_supports_in_a_pause(caged_scene):
+    """With force control, where the supporting limbs change (the hand placed, then a foot
+    lifts) the commanded load moves from the old support's waypoint to the new one's over
+    ``load_time``, while every limb of both holds; position control has no such pause."""
+    scene = caged_scene
+    plan = _hand_move_plan(scene, then_foot=True)
+    position = Timeline(scene, plan, ReplaySettings(finger_time=0.3, final_hold=0.5))
+    settings = ReplaySettings(finger_time=0.3, final_hold=0.5, control="force",
+                              load_time=0.4)
+    timeline = Timeline(scene, plan, settings)
+    names = [(p.name, p.segment) for p in timeline.phases]
+    assert names == [("settle", 0), ("open", 0), ("track", 0), ("track", 1), ("track", 2),
+                     ("close", 2), ("unload", 3), ("track", 3), ("final", 3)]
+    assert timeline.duration == pytest.approx(position.duration + 0.4)
+    unload = timeline.phases[6]
+    assert unload.end - unload.start == pytest.approx(0.4)
+    assert unload.support == {"left_hand": "rung_5", "right_hand": "rung_4",
+                              "left_foot": "ground", "right_foot": "ground"}
+    place_end = (2, len(plan.segments[2].waypoints) - 1)
+    first, second, weight = timeline.knot_weights(unload.start + 0.1)
+    assert (first, second) == (place_end, (3, 0)) and weight == pytest.approx(0.25)
+    # within a segment the knots are its waypoints
+    track = timeline.phases[3]
+    first, second, weight = timeline.knot_weights(0.5 * (track.start + track.end))
+    assert first[0] == second[0] == 1 and 0.0 <= weight <= 1.0
+    with pytest.raises(ReplayInputError, match="control"):
+        ReplaySettings(control="torque")
+
+
 def test_move_plan_keeps_one_move(caged_scene):
     plan = _hand_move_plan(caged_scene, then_foot=True)
     second = move_plan(plan, 1)

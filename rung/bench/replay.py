@@ -10,10 +10,11 @@
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
    to both feet on rung 4 with ``planner.ClimbPlanner`` and replayed at the robot file's finger
    torque, whole, and then move by move (each move alone from its own start, so the moves
-   after a failure are measured too). Every move that fails in physics is listed with its
-   predicted strength ratio (the plan's, recomputed from the plan's contacts, and at 0.9 of
-   the friction) and the measured one, so the gap between plan and physics is measured. At
-   most :data:`MAX_VARIANTS` variants.
+   after a failure are measured too), under each of the replay's controls (force control,
+   the default, and stiff position servos as the baseline). Every move that fails in physics
+   is listed with its predicted strength ratio (the plan's, and recomputed from the plan's
+   contacts), its friction need and the measured ratio, so the gap between plan and physics
+   is measured. At most :data:`MAX_VARIANTS` variants.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ GOAL_RUNG = 4
 #: Upper ends of the friction-need bins the moves' completion is counted in [-] (a plan is
 #: valid up to a need of 1; the last bin also holds moves that need more).
 NEED_BINS = (0.5, 0.8, 1.0)
+#: The replay's controls compared: the default first, then the baseline.
+CONTROLS = ("force", "position")
 #: Ranges of the variants: (override key, low, high) [m].
 RANGES = (
     ("ladder.rung_spacing", 0.25, 0.36),
@@ -82,8 +85,8 @@ def run(*, repeats: int) -> None:
 
     console = Console(width=170)
     status = Console(stderr=True)
-    settings = ReplaySettings()
-    physics = settings.physics
+    settings_of = {control: ReplaySettings(control=control) for control in CONTROLS}
+    physics = settings_of[CONTROLS[0]].physics
 
     seed_ompl(1)  # the planned climbs are those rung plan --seed 1 makes
     status.print("replay bench: planning the default ladder's climb to feet on rung 1")
@@ -94,27 +97,28 @@ def run(*, repeats: int) -> None:
                       f"({first.failure_text()})", markup=False)
         return
     short = build_plan(scene, first, scene_name="ladder_caged", overrides=())
-    status.print("replay bench: replaying it")
-    result = replay(scene, short, settings=settings)
-    steps = result.steps
-    to_scene = [0, 1, 2, 3, 4, 5, 6] + [7 + short.joint_names.index(name)
-                                        for name in scene.robot.joint_names]
-    bare = _bare_physics_rate(scene, short.segments[0].waypoints[0].q[to_scene], steps,
-                              physics)
     rtf = table(
         f"real-time factor at {physics.time_step * 1e3:g} ms steps, {physics.solver_iterations} "
         "solver iterations (simulated s per wall s; the default climb to feet on rung 1)",
-        ("plan", "outcome", "steps", "simulated [s]", "wall [s]", "replay RTF",
+        ("plan", "control", "outcome", "steps", "simulated [s]", "wall [s]", "replay RTF",
          "bare physics RTF", "replay's own share"),
         right=("steps", "simulated [s]", "wall [s]", "replay RTF", "bare physics RTF",
                "replay's own share"),
     )
-    own = 1.0 - result.real_time_factor / bare if bare > 0 else math.nan
-    add_row(rtf, f"default ladder: {len(short.moves)} foot moves to rung 1",
-            "completed" if result.completed else
-            result.reason[:50], steps, f"{steps * physics.time_step:.2f}",
-            f"{result.wall_time:.1f}", f"{result.real_time_factor:.2f}", f"{bare:.2f}",
-            f"{100 * own:.0f} %")
+    to_scene = [0, 1, 2, 3, 4, 5, 6] + [7 + short.joint_names.index(name)
+                                        for name in scene.robot.joint_names]
+    for control in CONTROLS:
+        status.print(f"replay bench: replaying it ({control} control)")
+        result = replay(scene, short, settings=settings_of[control])
+        steps = result.steps
+        bare = _bare_physics_rate(scene, short.segments[0].waypoints[0].q[to_scene], steps,
+                                  physics)
+        own = 1.0 - result.real_time_factor / bare if bare > 0 else math.nan
+        add_row(rtf, f"default ladder: {len(short.moves)} foot moves to rung 1", control,
+                "completed" if result.completed else
+                result.reason[:50], steps, f"{steps * physics.time_step:.2f}",
+                f"{result.wall_time:.1f}", f"{result.real_time_factor:.2f}", f"{bare:.2f}",
+                f"{100 * own:.0f} %")
     console.print(rtf)
 
     count = max(1, min(int(repeats), MAX_VARIANTS))
@@ -122,7 +126,7 @@ def run(*, repeats: int) -> None:
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG}, replayed "
         f"({count} variants, seed {SEED})",
-        ("variant", "planned", "moves", "plan [s]", "planning [s]", "completed",
+        ("variant", "control", "planned", "moves", "plan [s]", "planning [s]", "completed",
          "moves completed", "worst predicted", "worst measured", "replay wall [s]", "outcome"),
         right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
                "worst measured", "replay wall [s]"),
@@ -130,7 +134,8 @@ def run(*, repeats: int) -> None:
     failures = table(
         "every move replayed alone from its own start (the climb's moves after a failure are "
         "measured too): moves that failed, predicted (plan) vs measured (engine)",
-        ("variant", "move", "limb", "predicted", "recomputed", "measured", "friction need",
+        ("variant", "control", "move", "limb", "predicted", "recomputed", "measured",
+         "friction need",
          "friction used", "failure"),
         right=("move", "predicted", "recomputed", "measured", "friction need",
                "friction used"),
@@ -139,9 +144,12 @@ def run(*, repeats: int) -> None:
         f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
     margins = table(
         "moves alone: completed / replayed, by the least share of the friction the plan needs",
-        ("variant", *bins), right=tuple(bins),
+        ("variant", "control", *bins), right=tuple(bins),
     )
-    planned = completed = moves_total = moves_done = 0
+    planned = 0
+    completed = dict.fromkeys(CONTROLS, 0)
+    moves_total = dict.fromkeys(CONTROLS, 0)
+    moves_done = dict.fromkeys(CONTROLS, 0)
     for index, overrides in enumerate(variants(count)):
         label = "default" if not overrides else f"v{index}"
         status.print(f"replay bench: planning {label} {' '.join(overrides)}")
@@ -150,48 +158,56 @@ def run(*, repeats: int) -> None:
         try:
             climb = ClimbPlanner(variant).plan(GOAL_RUNG)
         except Exception as error:  # a planner failure is a row, not the end of the bench
-            add_row(climbs, label, "error", "-", "-", f"{time.perf_counter() - began:.1f}", "-",
-                    "-", "-", "-", "-", str(error)[:60])
+            add_row(climbs, label, "-", "error", "-", "-",
+                    f"{time.perf_counter() - began:.1f}", "-", "-", "-", "-", "-",
+                    str(error)[:60])
             continue
         planning = time.perf_counter() - began
         if not climb.success:
-            add_row(climbs, label, "no", len(climb.moves), "-", f"{planning:.1f}", "-", "-",
-                    "-", "-", "-", (climb.failure_text() or "")[:60])
+            add_row(climbs, label, "-", "no", len(climb.moves), "-", f"{planning:.1f}", "-",
+                    "-", "-", "-", "-", (climb.failure_text() or "")[:60])
             continue
         planned += 1
         plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
-        status.print(f"replay bench: replaying {label} ({plan.duration:.1f} s of plan)")
-        outcome = replay(variant, plan, settings=settings)
-        completed += outcome.completed
-        done = sum(m.status == "completed" for m in outcome.moves)
-        measured = [m.measured_ratio for m in outcome.moves if not math.isnan(m.measured_ratio)]
-        add_row(climbs, label, "yes", len(outcome.moves), f"{plan.duration:.1f}",
-                f"{planning:.1f}", "yes" if outcome.completed else "no",
-                f"{done}/{len(outcome.moves)}",
-                _ratio(max(m.predicted_ratio for m in outcome.moves)),
-                _ratio(max(measured) if measured else math.nan), f"{outcome.wall_time:.0f}",
-                outcome.reason[:70])
-        counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, replayed]
-        for index_move in range(len(outcome.moves)):
-            status.print(f"replay bench: {label} move {index_move + 1} alone")
-            alone = replay(variant, move_plan(plan, index_move), settings=settings)
-            move = alone.moves[0]
-            moves_total += 1
-            moves_done += alone.completed
-            where = next((k for k, high in enumerate(NEED_BINS) if move.friction_need <= high),
-                         len(NEED_BINS) - 1)
-            counts[where][0] += alone.completed
-            counts[where][1] += 1
-            if not alone.completed:
-                add_row(failures, label, index_move + 1, move.limb or "-",
-                        _ratio(move.predicted_ratio), _ratio(move.predicted_ratio_at_torque),
-                        _ratio(move.measured_ratio), _ratio(move.friction_need),
-                        _ratio(move.friction_used), alone.reason[:100])
-        add_row(margins, label, *(f"{done}/{total}" for done, total in counts))
+        for control in CONTROLS:
+            settings = settings_of[control]
+            status.print(f"replay bench: replaying {label} ({plan.duration:.1f} s of plan, "
+                         f"{control} control)")
+            outcome = replay(variant, plan, settings=settings)
+            completed[control] += outcome.completed
+            done = sum(m.status == "completed" for m in outcome.moves)
+            measured = [m.measured_ratio for m in outcome.moves
+                        if not math.isnan(m.measured_ratio)]
+            add_row(climbs, label, control, "yes", len(outcome.moves), f"{plan.duration:.1f}",
+                    f"{planning:.1f}", "yes" if outcome.completed else "no",
+                    f"{done}/{len(outcome.moves)}",
+                    _ratio(max(m.predicted_ratio for m in outcome.moves)),
+                    _ratio(max(measured) if measured else math.nan),
+                    f"{outcome.wall_time:.0f}", outcome.reason[:70])
+            counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, replayed]
+            for index_move in range(len(outcome.moves)):
+                status.print(f"replay bench: {label} move {index_move + 1} alone ({control})")
+                alone = replay(variant, move_plan(plan, index_move), settings=settings)
+                move = alone.moves[0]
+                moves_total[control] += 1
+                moves_done[control] += alone.completed
+                where = next((k for k, high in enumerate(NEED_BINS)
+                              if move.friction_need <= high), len(NEED_BINS) - 1)
+                counts[where][0] += alone.completed
+                counts[where][1] += 1
+                if not alone.completed:
+                    add_row(failures, label, control, index_move + 1, move.limb or "-",
+                            _ratio(move.predicted_ratio),
+                            _ratio(move.predicted_ratio_at_torque),
+                            _ratio(move.measured_ratio), _ratio(move.friction_need),
+                            _ratio(move.friction_used), alone.reason[:100])
+            add_row(margins, label, control, *(f"{done}/{total}" for done, total in counts))
     console.print(climbs)
     console.print(failures)
     console.print(margins)
-    rate = f"{100 * completed / planned:.0f} %" if planned else "-"
-    console.print(f"completion in physics: {completed}/{planned} planned climbs ({rate}); "
-                  f"{planned}/{count} variants planned; moves replayed alone: "
-                  f"{moves_done}/{moves_total} completed", markup=False)
+    for control in CONTROLS:
+        rate = f"{100 * completed[control] / planned:.0f} %" if planned else "-"
+        console.print(f"{control} control: completion in physics: {completed[control]}/"
+                      f"{planned} planned climbs ({rate}); {planned}/{count} variants "
+                      f"planned; moves replayed alone: {moves_done[control]}/"
+                      f"{moves_total[control]} completed", markup=False)

@@ -46,6 +46,12 @@ def add_parser(subparsers) -> None:
         help="replay only this move (1 = the first, as rung plan numbers them), from its own "
              "start",
     )
+    parser.add_argument(
+        "--control", choices=("force", "position"), default="force",
+        help="how the body joints are driven: torque control of the hips and shoulders "
+             "commanding the plan's contact forces (default), or stiff position servos on "
+             "every joint (the engine's solver then shares the load)",
+    )
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -121,8 +127,11 @@ def _replay_with_progress(replay, scene, plan, args, video):
         def report(done: float, total: float) -> None:
             progress.update(task, completed=done, total=total)
 
-        return replay(scene, plan, finger_torque=args.finger_torque, gui=args.gui,
-                      progress=report, video=video)
+        from sim.replay import ReplaySettings
+
+        return replay(scene, plan, settings=ReplaySettings(control=args.control),
+                      finger_torque=args.finger_torque, gui=args.gui, progress=report,
+                      video=video)
 
 
 def _ratio(value: float) -> str:

@@ -1,0 +1,142 @@
+"""Contact-force control of the body joints: the replay's alternative to stiff position servos.
+
+Position servos hold a multi-contact stance rigidly, and then the engine's solver, not the
+plan, decides how the load is shared between the holds (a four-point stance is statically
+indeterminate): a hand about to let go still carries what the solver gave it, and the load
+jumps to the others when it leaves. Here every body joint is torque-controlled::
+
+    tau = g_a(q) - (sum_limbs J_pad^T W_limb)_a + Kp (q_plan - q) + Kd (v_plan - v)
+
+``g_a`` is the gravity torque of the actuated joints at the measured state (pinocchio, the
+same model PyBullet loads), ``W_limb`` the wrench the plan's contacts of that limb should
+carry (:func:`stability.distribution.distribute_forces` at the plan's CoM, about the limb's
+pad frame), so that at rest the engine's contact forces are the commanded ones; the PD terms
+track the plan: a joint's PD alone reaches its torque limit at a declared error, capped so
+that the joint on its own inertia ``M_ii`` (at the start pose) stays below a declared natural
+frequency, and is damped at a declared ratio. Torques are clipped
+to the joints' limits. The fingers stay position-servoed (the grip is theirs).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+import pybullet
+
+logger = logging.getLogger(__name__)
+
+
+class ContactForceControl:
+    """Torque control of ``joints`` of a :class:`sim.physics.Simulation`, but for those too
+    light to be that stiff (:attr:`light`, left to the caller's position servos).
+
+    Args:
+        scene: The scene.
+        simulation: The running simulation (its servos on ``joints`` are switched off).
+        joints: Names of the torque-controlled joints.
+        saturation: Tracking error at which a joint's PD alone reaches its torque limit [rad].
+        omega: Highest natural frequency of a joint's PD on its own inertia [rad/s] (the
+            explicit torque of a 1 ms step stays stable well below 1000 rad/s).
+        damping: Damping ratio of the joint PD [-].
+    """
+
+    def __init__(self, scene, simulation, joints, *, saturation: float, omega: float,
+                 damping: float) -> None:
+        self.scene = scene
+        self.simulation = simulation
+        model = scene.model
+        self.model = model
+        self.data = model.createData()
+        self.joints = tuple(joints)
+        self.indices = [simulation.loaded.joints[n] for n in self.joints]
+        self.v_index = np.array([model.joints[model.getJointId(n)].idx_v for n in self.joints])
+        self.q_index = np.array([model.joints[model.getJointId(n)].idx_q for n in self.joints])
+        robot = scene.robot
+        self.all_joints = tuple(robot.joint_names)
+        self.all_indices = [simulation.loaded.joints[n] for n in self.all_joints]
+        self.all_q_index = np.array([robot.joint_q_index(n) for n in self.all_joints])
+        self.limit = np.array([simulation.torque_limits[n] for n in self.joints])
+        # the inertia a joint moves on its own with every other joint and the base free:
+        # 1 / (M^-1)_ii (the diagonal M_ii, everything else locked, overstates it)
+        mass_matrix = pin.crba(model, self.data, simulation.q0)
+        mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+        inertia = 1.0 / np.diag(np.linalg.inv(mass_matrix))[self.v_index]
+        #: PD gains [N m/rad, N m s/rad]: a joint reaches its torque limit at ``saturation``
+        #: error, unless that would make it faster than ``omega`` on its own inertia
+        stiff = self.limit / saturation
+        kp = np.minimum(stiff, inertia * omega ** 2)
+        heavy = kp >= stiff
+        #: Joints too light for a PD that stiff at ``omega`` (the wrists): they stay on their
+        #: position servos, which PyBullet integrates implicitly.
+        self.light = tuple(n for n, keep in zip(self.joints, heavy, strict=True) if not keep)
+        self.joints = tuple(n for n, keep in zip(self.joints, heavy, strict=True) if keep)
+        self.indices = [i for i, keep in zip(self.indices, heavy, strict=True) if keep]
+        self.v_index, self.q_index = self.v_index[heavy], self.q_index[heavy]
+        self.limit = self.limit[heavy]
+        self.kp = kp[heavy]
+        self.kd = 2.0 * damping * np.sqrt(self.kp * inertia[heavy])
+        self.pad_frames = {name: scene.frame_id(limb.pad_frame)
+                           for name, limb in robot.limbs.items()}
+        self.last_torque = np.zeros(len(self.joints))
+        self._engaged = False
+
+    def engage(self) -> None:
+        """Switch the joints' velocity motors off: from now on only :meth:`apply` drives
+        them."""
+        pybullet.setJointMotorControlArray(
+            self.simulation.loaded.robot, self.indices, pybullet.VELOCITY_CONTROL,
+            forces=[0.0] * len(self.indices), physicsClientId=self.simulation.client)
+        self._engaged = True
+
+    def measured_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q in the scene's pinocchio layout, shape (nq,); velocities of :attr:`joints`
+        [rad/s])."""
+        sim = self.simulation
+        states = pybullet.getJointStates(sim.loaded.robot, self.all_indices,
+                                         physicsClientId=sim.client)
+        q = np.array(sim.q0, dtype=float)
+        q[self.all_q_index] = [s[0] for s in states]
+        T = sim.base_pose()
+        q[:3] = T[:3, 3]
+        q[3:7] = pin.Quaternion(T[:3, :3]).coeffs()
+        velocity = {name: s[1] for name, s in zip(self.all_joints, states, strict=True)}
+        return q, np.array([velocity[n] for n in self.joints])
+
+    def torques(self, targets: np.ndarray, velocities: np.ndarray,
+                wrenches: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Joint torques [N m], :attr:`joints` order, for position ``targets`` [rad] and
+        velocity ``velocities`` [rad/s] of those joints and the limbs' contact wrenches
+        ``wrenches``, shape (6,) each: force on the robot [N] and its moment about the world
+        origin [N m] (world axes)."""
+        q, v = self.measured_state()
+        model, data = self.model, self.data
+        tau = pin.computeGeneralizedGravity(model, data, q).copy()
+        if wrenches:
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            for limb, wrench in wrenches.items():
+                frame = self.pad_frames[limb]
+                J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+                force = wrench[:3]
+                moment = wrench[3:] - np.cross(data.oMf[frame].translation, force)
+                tau -= J[:3].T @ force + J[3:].T @ moment
+        feedforward = tau[self.v_index]
+        current = q[self.q_index]
+        command = feedforward + self.kp * (targets - current) + self.kd * (velocities - v)
+        return np.clip(command, -self.limit, self.limit)
+
+    def apply(self, targets: np.ndarray, velocities: np.ndarray,
+              wrenches: Mapping[str, np.ndarray]) -> None:
+        """Command :meth:`torques` for the next physics step (PyBullet clears them after
+        every step)."""
+        if not self._engaged:
+            self.engage()
+        torque = self.torques(targets, velocities, wrenches)
+        self.last_torque = torque
+        pybullet.setJointMotorControlArray(
+            self.simulation.loaded.robot, self.indices, pybullet.TORQUE_CONTROL,
+            forces=torque.tolist(), physicsClientId=self.simulation.client)
+

@@ -1,0 +1,143 @@
+"""Force control of the replay (sim.force_control): gravity compensation checked against the
+engine holding the robot still, the commanded contact forces against the forces PyBullet's
+contact solver applies, and a planned hand move replayed under force control. All physics:
+slow."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scenes import GRAVITY, Scene
+from sim.force_control import ContactForceControl
+from sim.physics import Simulation
+from stability.distribution import distribute_forces
+
+pytestmark = pytest.mark.slow
+
+
+def _body_joints(scene: Scene, simulation: Simulation) -> list[str]:
+    fingers = {j for limb in scene.robot.limbs.values() for f in limb.fingers for j in f}
+    return [n for n in simulation.servo_joints if n not in fingers]
+
+
+def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=500):
+    """Run force control at ``q`` for ``steps`` ms; (largest joint error [rad] at the end,
+    base drift [m], controller, simulation readings of the engine's contact forces)."""
+    with Simulation(scene, q) as sim:
+        servo = sim.servo_joints
+        targets = np.array([q[scene.robot.joint_q_index(n)] for n in servo])
+        sim.track(targets)
+        sim.step(300)
+        control = ContactForceControl(scene, sim, _body_joints(scene, sim), saturation=0.05,
+                                      omega=300.0, damping=1.0)
+        if not gravity_term:
+            control.model = control.model.copy()
+            control.model.gravity.linear[:] = 0.0
+            control.data = control.model.createData()
+        torqued = [servo.index(n) for n in control.joints]
+        positioned = np.array([i for i in range(len(servo)) if i not in torqued])
+        if release:
+            sim.release()
+        base = sim.base_pose()[:3, 3].copy()
+        for _ in range(steps):
+            sim.track(targets, slots=positioned)
+            control.apply(targets[torqued], np.zeros(len(torqued)), wrenches or {})
+            sim.step()
+        error = np.abs(sim.joint_positions()[torqued] - targets[torqued]).max()
+        drift = float(np.linalg.norm(sim.base_pose()[:3, 3] - base))
+        forces: dict[str, np.ndarray] = {}
+        from sim.engine_contacts import owners
+
+        owner = owners(scene)
+        for contact in sim.contacts():
+            limb = owner.get(contact.link)
+            if limb is not None:
+                total = contact.normal_force * contact.normal + contact.friction_force
+                forces[limb[0]] = forces.get(limb[0], np.zeros(3)) + total
+        return error, drift, control, forces
+
+
+@pytest.fixture(scope="module")
+def ladder_stance():
+    from ik import StanceSolver
+
+    scene = Scene.load("ladder_caged")
+    stance = scene.parse_stance("left_hand=5,right_hand=5,left_foot=1,right_foot=1")
+    solution = StanceSolver(scene).candidates(stance, 4)[0]
+    assert solution.success, solution.reason
+    return scene, stance, solution.q
+
+
+def test_gravity_compensation_holds_a_pinned_robot_still(ladder_stance):
+    """In a climbing posture far from the ladder, base pinned, the gravity torques alone
+    hold every torque-controlled joint within 0.5 mrad; without them the PD sags (a test
+    that fails if the gravity term is wrong, or not there)."""
+    scene, _, q = ladder_stance
+    q = q.copy()
+    q[1] += 5.0  # nothing to touch
+    error, _, control, _ = _hold(scene, q, gravity_term=True, release=False)
+    assert error < 5e-4
+    # the hips and shoulders carry the load sharing; fingers stay on their servos
+    assert {"left_hip_pitch", "right_hip_pitch", "left_shoulder_pitch",
+            "right_shoulder_pitch"} <= set(control.joints)
+    assert all("finger" not in n for n in control.joints + control.light)
+    sagging, _, _, _ = _hold(scene, q, gravity_term=False, release=False)
+    assert sagging > 4 * error and sagging > 2e-3, (sagging, error)
+
+
+def test_engine_contact_forces_are_the_commanded_ones(ladder_stance):
+    """Released on four holds, the engine's contact solver applies per limb the force the
+    controller commands (the least-norm distribution of the stance's contacts), within 5 %
+    of the weight, and the base stays within 5 mm."""
+    scene, stance, q = ladder_stance
+    contacts = scene.contacts(q, stance)
+    com = scene.center_of_mass(q)
+    mass = scene.robot.mass
+    found = distribute_forces(contacts, com, mass,
+                              effector_limits=scene.effector_limits(stance),
+                              gravity=(0.0, 0.0, -GRAVITY))
+    assert found is not None
+    commanded: dict[str, np.ndarray] = {}
+    wrenches: dict[str, np.ndarray] = {}
+    for contact, force in zip(found.contacts, found.forces, strict=True):
+        limb = next(n for n in scene.robot.limbs if contact.effector.startswith(n))
+        commanded[limb] = commanded.get(limb, np.zeros(3)) + force
+        wrench = wrenches.setdefault(limb, np.zeros(6))
+        wrench[:3] += force
+        wrench[3:] += np.cross(contact.position, force)
+    _, drift, _, engine = _hold(scene, q, gravity_term=True, release=True,
+                                wrenches=wrenches, steps=1000)
+    assert drift < 5e-3
+    weight = mass * GRAVITY
+    for limb, force in commanded.items():
+        measured = engine.get(limb, np.zeros(3))
+        assert np.linalg.norm(measured - force) < 0.05 * weight, (limb, measured, force)
+
+
+def test_a_planned_hand_move_completes_under_force_control():
+    """The planner's first right-hand move of the default climb (seed 1, as rung plan's
+    default) completes in physics under force control (measured with stiff position servos
+    on rung plan's plan: that move fails, the left foot sliding 16 mm before the base drifts
+    5 cm)."""
+    from planner import ClimbPlanner, seed_ompl
+    from planner.assemble import build_plan
+    from sim.replay import move_plan, replay
+
+    seed_ompl(1)
+    scene = Scene.load("ladder_caged")
+    planner = ClimbPlanner(scene)
+    start, _ = planner.start()
+    hand = start.hold_of("right_hand").index
+
+    def right_hand_up(stance) -> bool:
+        return getattr(stance.hold_of("right_hand"), "index", None) == hand + 1
+
+    climb = planner.plan(right_hand_up)
+    assert climb.success, climb.failure_text()
+    plan = build_plan(scene, climb, scene_name="ladder_caged")
+    index = next(i for i, m in enumerate(plan.moves) if m.limb == "right_hand")
+    forced = replay(scene, move_plan(plan, index))
+    assert forced.settings.control == "force"
+    assert forced.completed, forced.reason
+    assert forced.moves[0].predicted_ratio < 1.0
