@@ -178,7 +178,9 @@ def _hand_move_plan(scene: Scene, *, then_foot: bool) -> Plan:
 def test_fingers_open_before_a_hand_leaves_and_close_when_it_arrives(caged_scene, then_foot):
     scene = caged_scene
     plan = _hand_move_plan(scene, then_foot=then_foot)
-    settings = ReplaySettings(settle_time=0.2, finger_time=0.3, final_hold=0.5)
+    # position control: no load-transfer pauses (force control's are tested below)
+    settings = ReplaySettings(settle_time=0.2, finger_time=0.3, final_hold=0.5,
+                              control="position")
     timeline = Timeline(scene, plan, settings)
     names = [(p.name, p.segment) for p in timeline.phases]
     expected = [("settle", 0), ("open", 0), ("track", 0), ("track", 1), ("track", 2),
@@ -215,7 +217,8 @@ def test_force_control_moves_the_load_between_supports_in_a_pause(caged_scene):
     ``load_time``, while every limb of both holds; position control has no such pause."""
     scene = caged_scene
     plan = _hand_move_plan(scene, then_foot=True)
-    position = Timeline(scene, plan, ReplaySettings(finger_time=0.3, final_hold=0.5))
+    position = Timeline(scene, plan, ReplaySettings(finger_time=0.3, final_hold=0.5,
+                                                    control="position"))
     settings = ReplaySettings(finger_time=0.3, final_hold=0.5, control="force",
                               load_time=0.4)
     timeline = Timeline(scene, plan, settings)
