@@ -50,12 +50,13 @@ def test_bad_time_limit(capsys):
     assert "--time-limit" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("option", ["--friction-scale", "--friction-reserve"])
 @pytest.mark.parametrize("value", ["0", "1.2", "nan", "much"])
-def test_bad_friction_scale(capsys, value):
+def test_bad_friction_scale(capsys, option, value):
     with pytest.raises(SystemExit) as info:
-        main(["plan", "--to-rung", "4", "--friction-scale", value, "--out", "p.json"])
+        main(["plan", "--to-rung", "4", option, value, "--out", "p.json"])
     assert info.value.code == 2
-    assert "--friction-scale" in capsys.readouterr().err
+    assert option in capsys.readouterr().err
 
 
 def test_motion_options_refuse_a_bad_friction_share():

@@ -14,6 +14,7 @@ from planner import (
     ClimbPlanner,
     MoveOptions,
     MovePlanner,
+    PlannerInputError,
     build_plan,
     load_plan,
     save_plan,
@@ -136,6 +137,48 @@ def test_a_friction_reserve_holds_at_every_waypoint(caged_scene):
 
     assert worst_ratio(scale) <= 1.0 + 1e-6
     assert worst_ratio(1.0) > 1.0
+
+
+@pytest.mark.slow
+def test_a_friction_reserve_is_tried_first_and_given_up_where_impossible(caged_scene):
+    """MoveOptions.friction_reserve: a move that can be planned at 0.2 mu is (every waypoint
+    stable at 0.2 mu, recomputed from q); when the reserve attempt fails, the move is planned
+    at the full friction and its time and attempts count both."""
+    from planner.moves import MoveFailure, MoveResult
+    from stability import Contact
+
+    scene = caged_scene
+    stance = scene.parse_stance(START)
+    seed_ompl(7)
+    planner = MovePlanner(scene, MoveOptions(friction_reserve=0.2))
+    q = planner.solver.solve(stance).q
+    kept = planner.plan(q, stance, "left_foot", OnRung(1))
+    assert kept.success, kept.failure and kept.failure.describe()
+    worst = 0.0
+    for segment in kept.segments:
+        limits = scene.effector_limits(segment.support)
+        for state in segment.path[::5]:
+            contacts = [Contact(c.position, c.normal, c.mu * 0.2, c.max_force, c.effector)
+                        for c in scene.contacts(state, segment.support)]
+            worst = max(worst, evaluate(contacts, scene.center_of_mass(state),
+                                        scene.robot.mass,
+                                        effector_limits=limits).strength_ratio)
+    assert worst <= 1.0 + 1e-6
+
+    def no_reserve(q, stance, limb, hold):  # the reserve attempt, failing after 5 s
+        failure = MoveFailure(limb, str(stance), "target", "swing", "timeout", "no path")
+        return MoveResult(limb, stance, stance, (), None, failure, 5.0, 3)
+
+    planner._reserved.plan = no_reserve
+    fallback = planner.plan(q, stance, "left_foot", OnRung(1))
+    assert fallback.success
+    assert fallback.planning_time >= 5.0 and fallback.attempts >= 3 + 1
+
+
+@pytest.mark.parametrize("reserve", [0.0, 1.5, True, "0.8"])
+def test_bad_friction_reserve_is_refused(reserve):
+    with pytest.raises(PlannerInputError, match="friction_reserve"):
+        MoveOptions(friction_reserve=reserve)
 
 
 @pytest.mark.slow
