@@ -1,20 +1,28 @@
-"""Contact-force control of the body joints: the replay's alternative to stiff position servos.
+"""Contact-force control: the replay's alternative to stiff position servos.
 
 Position servos hold a multi-contact stance rigidly, and then the engine's solver, not the
 plan, decides how the load is shared between the holds (a four-point stance is statically
 indeterminate): a hand about to let go still carries what the solver gave it, and the load
-jumps to the others when it leaves. Here every body joint is torque-controlled::
+jumps to the others when it leaves. Here the joints that carry the load sharing are
+torque-controlled::
 
     tau = g_a(q) - (sum_limbs J_pad^T W_limb)_a + Kp (q_plan - q) + Kd (v_plan - v)
 
 ``g_a`` is the gravity torque of the actuated joints at the measured state (pinocchio, the
 same model PyBullet loads), ``W_limb`` the wrench the plan's contacts of that limb should
-carry (:func:`stability.distribution.distribute_forces` at the plan's CoM, about the limb's
-pad frame), so that at rest the engine's contact forces are the commanded ones; the PD terms
-track the plan: a joint's PD alone reaches its torque limit at a declared error, capped so
-that the joint on its own inertia ``M_ii`` (at the start pose) stays below a declared natural
-frequency, and is damped at a declared ratio. Torques are clipped
-to the joints' limits. The fingers stay position-servoed (the grip is theirs).
+carry (the caller's distribution, e.g. :func:`stability.distribution.distribute_forces`), so
+that at rest the engine's contact forces are the commanded ones; the PD terms track the plan.
+A joint's PD reaches its torque limit at a declared error (``Kp = tau_max / saturation``) and
+is damped at a declared ratio on the joint's own inertia ``1 / (M^-1)_ii`` at the start pose
+(every other joint and the base free). PyBullet applies a commanded torque explicitly, so a
+joint whose ``Kp`` on that inertia would ring faster than a declared natural frequency is
+left on its position servo (which PyBullet integrates implicitly): on the humanoid at 1 ms
+steps, 0.05 rad and 300 rad/s keep the hips' roll and pitch, the waist and the shoulders'
+pitch and roll torque-controlled, and leave the knees, ankles, elbows and wrists on their
+servos (measured: torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad
+at 150-300 rad/s).
+Torques are clipped to the joints' limits. The fingers stay position-servoed (the grip is
+theirs).
 """
 
 from __future__ import annotations
@@ -30,16 +38,17 @@ logger = logging.getLogger(__name__)
 
 
 class ContactForceControl:
-    """Torque control of ``joints`` of a :class:`sim.physics.Simulation`, but for those too
-    light to be that stiff (:attr:`light`, left to the caller's position servos).
+    """Torque control of the ``joints`` of a :class:`sim.physics.Simulation` that are heavy
+    enough for it (:attr:`joints`); the others (:attr:`light`) are left to the caller's
+    position servos.
 
     Args:
         scene: The scene.
-        simulation: The running simulation (its servos on ``joints`` are switched off).
-        joints: Names of the torque-controlled joints.
+        simulation: The running simulation (its servos on :attr:`joints` are switched off by
+            the first :meth:`apply`).
+        joints: Names of the joints to torque-control where they are heavy enough.
         saturation: Tracking error at which a joint's PD alone reaches its torque limit [rad].
-        omega: Highest natural frequency of a joint's PD on its own inertia [rad/s] (the
-            explicit torque of a 1 ms step stays stable well below 1000 rad/s).
+        omega: Highest natural frequency of a joint's PD on its own inertia [rad/s].
         damping: Damping ratio of the joint PD [-].
     """
 
@@ -50,33 +59,32 @@ class ContactForceControl:
         model = scene.model
         self.model = model
         self.data = model.createData()
-        self.joints = tuple(joints)
-        self.indices = [simulation.loaded.joints[n] for n in self.joints]
-        self.v_index = np.array([model.joints[model.getJointId(n)].idx_v for n in self.joints])
-        self.q_index = np.array([model.joints[model.getJointId(n)].idx_q for n in self.joints])
         robot = scene.robot
         self.all_joints = tuple(robot.joint_names)
         self.all_indices = [simulation.loaded.joints[n] for n in self.all_joints]
         self.all_q_index = np.array([robot.joint_q_index(n) for n in self.all_joints])
-        self.limit = np.array([simulation.torque_limits[n] for n in self.joints])
+        joints = tuple(joints)
+        v_index = np.array([model.joints[model.getJointId(n)].idx_v for n in joints])
+        limit = np.array([simulation.torque_limits[n] for n in joints])
         # the inertia a joint moves on its own with every other joint and the base free:
-        # 1 / (M^-1)_ii (the diagonal M_ii, everything else locked, overstates it)
+        # 1 / (M^-1)_ii (the diagonal M_ii, everything else locked, overstates it); crba
+        # fills the upper triangle only
         mass_matrix = pin.crba(model, self.data, simulation.q0)
         mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
-        inertia = 1.0 / np.diag(np.linalg.inv(mass_matrix))[self.v_index]
-        #: PD gains [N m/rad, N m s/rad]: a joint reaches its torque limit at ``saturation``
-        #: error, unless that would make it faster than ``omega`` on its own inertia
-        stiff = self.limit / saturation
-        kp = np.minimum(stiff, inertia * omega ** 2)
-        heavy = kp >= stiff
-        #: Joints too light for a PD that stiff at ``omega`` (the wrists): they stay on their
-        #: position servos, which PyBullet integrates implicitly.
-        self.light = tuple(n for n, keep in zip(self.joints, heavy, strict=True) if not keep)
-        self.joints = tuple(n for n, keep in zip(self.joints, heavy, strict=True) if keep)
-        self.indices = [i for i, keep in zip(self.indices, heavy, strict=True) if keep]
-        self.v_index, self.q_index = self.v_index[heavy], self.q_index[heavy]
-        self.limit = self.limit[heavy]
-        self.kp = kp[heavy]
+        inertia = 1.0 / np.diag(np.linalg.inv(mass_matrix))[v_index]
+        stiffness = limit / saturation
+        heavy = stiffness <= inertia * omega ** 2
+        #: Joints too light for that stiffness at ``omega``: left on their position servos.
+        self.light = tuple(n for n, keep in zip(joints, heavy, strict=True) if not keep)
+        #: The torque-controlled joints, the order of :meth:`torques`.
+        self.joints = tuple(n for n, keep in zip(joints, heavy, strict=True) if keep)
+        self.indices = [simulation.loaded.joints[n] for n in self.joints]
+        self.v_index = v_index[heavy]
+        self.q_index = np.array([model.joints[model.getJointId(n)].idx_q
+                                 for n in self.joints], dtype=int)
+        self.limit = limit[heavy]
+        #: PD gains [N m/rad, N m s/rad].
+        self.kp = stiffness[heavy]
         self.kd = 2.0 * damping * np.sqrt(self.kp * inertia[heavy])
         self.pad_frames = {name: scene.frame_id(limb.pad_frame)
                            for name, limb in robot.limbs.items()}

@@ -80,8 +80,9 @@ class ReplaySettings:
         control_saturation: Force control only: a joint's PD alone reaches its torque limit
             at this tracking error [rad].
         control_bandwidth: Force control only: highest natural frequency of a joint's PD on
-            its own inertia [rad/s] (measured at 1 ms steps: 300 holds a released stance
-            within 1 mm, 100 drifts 3 mm; above 1000 the explicit step diverges).
+            its own inertia [rad/s]; a joint that would be faster stays on its servo
+            (measured at 1 ms steps: with 300 a released four-point stance stayed within
+            0.7 mm, with 100 it drifted 2.6 mm).
         control_damping: Force control only: damping ratio of the joint PD [-].
     """
 
