@@ -17,10 +17,10 @@ is damped at a declared ratio on the joint's own inertia ``1 / (M^-1)_ii`` at th
 (every other joint and the base free). PyBullet applies a commanded torque explicitly, so a
 joint whose ``Kp`` on that inertia would ring faster than a declared natural frequency is
 left on its position servo (which PyBullet integrates implicitly): on the humanoid at 1 ms
-steps, 0.05 rad and 300 rad/s keep the hips' roll and pitch, the waist and the shoulders'
-pitch and roll torque-controlled, and leave the knees, ankles, elbows and wrists on their
-servos (measured: torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad
-at 150-300 rad/s).
+steps, 0.05 rad and 300 rad/s keep 9-13 joints torque-controlled in the climbing poses
+measured (the hips' roll and pitch, the waist, the shoulders' pitch and roll, in some poses
+the knees and elbows) and leave the ankles and wrists on their servos (measured:
+torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad at 150-300 rad/s).
 Torques are clipped to the joints' limits. The fingers stay position-servoed (the grip is
 theirs).
 """

@@ -82,7 +82,8 @@ class ReplaySettings:
         control_bandwidth: Force control only: highest natural frequency of a joint's PD on
             its own inertia [rad/s]; a joint that would be faster stays on its servo
             (measured at 1 ms steps: with 300 a released four-point stance stayed within
-            0.7 mm, with 100 it drifted 2.6 mm).
+            0.5 mm; with 100 no joint of the humanoid qualifies, and the replay is position
+            control).
         control_damping: Force control only: damping ratio of the joint PD [-].
     """
 
