@@ -24,12 +24,14 @@ def add_parser(subparsers) -> None:
         help="replay a planned climb (rung.plan/1) in PyBullet",
         description=(
             "Load the plan's scene, start pinned in its first waypoint, release the base and "
-            "track the waypoints with the torque-limited joint servos (fingers open before a "
-            "hand leaves its hold and close when it arrives). Every sample evaluates the "
-            "engine's contacts with lp and measures tracking errors, holds and slips; each "
-            "segment and move gets a verdict, with the plan's predicted strength ratio beside "
-            "the measured one. Exit status 0 when the whole plan completed, 1 when it did not "
-            "(fell, slipped, lost a hold, tracking error), 2 bad input, 3 a simulation failure."
+            "track the waypoints: by default the hips, waist and shoulders torque-controlled to "
+            "command the plan's contact forces, the other joints on their torque-limited servos "
+            "(fingers open before a hand leaves its hold and close when it arrives). Every sample "
+            "evaluates the engine's contacts with lp and measures tracking errors, holds and "
+            "slips; each segment and move gets a verdict, with the plan's predicted strength "
+            "ratio beside the measured one. Exit status 0 when the whole plan completed, 1 when "
+            "it did not (fell, slipped, lost a hold, tracking error), 2 bad input, 3 a simulation "
+            "failure."
         ),
     )
     parser.add_argument("plan", help="plan file (rung.plan/1, as written by rung plan)")
