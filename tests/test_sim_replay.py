@@ -299,6 +299,16 @@ def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):
     assert words in err
 
 
+def test_cli_unknown_control(tmp_path, standing_plan, capsys):
+    from rung.cli import main
+
+    path = save_plan(standing_plan, tmp_path / "plan.json")
+    with pytest.raises(SystemExit) as info:
+        main(["replay", str(path), "--control", "torque"])
+    assert info.value.code == 2
+    assert "--control" in capsys.readouterr().err
+
+
 def test_cli_missing_plan(tmp_path, capsys):
     status, _, err = _cli(["replay", str(tmp_path / "none.json")], capsys)
     assert status == 2
