@@ -22,6 +22,7 @@ swing and then the next IK candidate before giving up.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import time
@@ -47,6 +48,15 @@ SNAP_ORIENTATION = 0.05
 STEPS = ("goal", "shift", "lift", "swing", "place")
 
 
+#: Turns of the shift's extra CoM rays from the straight line to the region's centre [deg].
+RAY_TURNS = (15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0, 75.0, -75.0, 90.0, -90.0)
+#: Balanced postures a shift tries to reach before it gives up (each a constrained motion).
+SHIFT_MOTIONS = 2
+#: How far a ray is followed [m], and in what steps.
+RAY_REACH = 0.3
+RAY_STEP = 0.005
+
+
 @dataclass(frozen=True)
 class MoveOptions:
     """Tuning of a move.
@@ -68,11 +78,12 @@ class MoveOptions:
         balance_inside: A shift is made when the CoM is less than this far inside the
             three-point region [m].
         shift_inside: A shift brings the CoM this far inside the region [m].
-        friction_reserve: When below the motions' ``friction_scale``, each move is first
-            planned with every state stable at this share of each mu, and only when that
-            fails at the motions' own share: where the geometry allows it, a plan then keeps
-            friction in reserve for what the plan does not model (a controller's force
-            errors, the swing's dynamics). None: no such first attempt.
+        friction_reserve: Shares of each mu (one, or several in increasing order) below the
+            motions' ``friction_scale``: each move is first planned with every state stable
+            at the first share, then at the next, and only when all fail at the motions' own
+            share: where the geometry allows it, a plan then keeps friction in reserve for
+            what the plan does not model (a controller's force errors, the swing's
+            dynamics). None: no such attempts.
         motion: Options of the constrained motions.
     """
 
@@ -85,7 +96,7 @@ class MoveOptions:
     swing_attempts: int = 1
     balance_inside: float = 0.03
     shift_inside: float = 0.04
-    friction_reserve: float | None = None
+    friction_reserve: float | tuple[float, ...] | None = None
     motion: MotionOptions = field(default_factory=MotionOptions)
 
     def __post_init__(self) -> None:
@@ -97,13 +108,25 @@ class MoveOptions:
                 raise PlannerInputError(name, value, "an integer >= 1")
         if not isinstance(self.motion, MotionOptions):
             raise PlannerInputError("motion", self.motion, "a MotionOptions")
-        if self.friction_reserve is not None and (
-            isinstance(self.friction_reserve, bool)
-            or not isinstance(self.friction_reserve, (int, float))
-            or not 0.0 < self.friction_reserve <= 1.0
+        reserve = self.friction_reserve
+        shares = (reserve,) if isinstance(reserve, (int, float)) else reserve
+        if reserve is not None and (
+            not isinstance(shares, tuple) or not shares
+            or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                   or not 0.0 < v <= 1.0 for v in shares)
+            or any(b <= a for a, b in itertools.pairwise(shares))
         ):
-            raise PlannerInputError("friction_reserve", self.friction_reserve,
-                                    "None or a share of mu in (0, 1] [-]")
+            raise PlannerInputError("friction_reserve", reserve,
+                                    "None, or shares of mu in (0, 1] [-], increasing")
+
+    @property
+    def reserve_shares(self) -> tuple[float, ...]:
+        """:attr:`friction_reserve` as a tuple (empty for None)."""
+        reserve = self.friction_reserve
+        if reserve is None:
+            return ()
+        return (float(reserve),) if isinstance(reserve, (int, float)) else tuple(
+            float(v) for v in reserve)
 
 
 @dataclass(frozen=True)
@@ -229,16 +252,15 @@ class MovePlanner:
         self.motion = MotionPlanner(scene, self.options.motion)
         #: Share of the friction every checked state may rely on (the motions' option).
         self._friction = self.options.motion.friction_scale
-        reserve = self.options.friction_reserve
-        #: The planner tried first, at the friction reserve (None: no reserve).
-        self._reserved: MovePlanner | None = None
-        if reserve is not None and reserve < self._friction:
-            from dataclasses import replace
+        from dataclasses import replace
 
-            self._reserved = MovePlanner(
-                scene, replace(self.options, friction_reserve=None,
-                               motion=replace(self.options.motion, friction_scale=reserve)),
-                solver=self.solver)
+        #: The planners tried first, one per friction reserve share, lowest first.
+        self._reserved: tuple[MovePlanner, ...] = tuple(
+            MovePlanner(scene, replace(self.options, friction_reserve=None,
+                                       motion=replace(self.options.motion,
+                                                      friction_scale=share)),
+                        solver=self.solver)
+            for share in self.options.reserve_shares if share < self._friction)
         from ik import LadderFrame
 
         self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
@@ -259,19 +281,22 @@ class MovePlanner:
             limb: The limb to move.
             hold: Its new hold (``scenes.OnRung`` or ``scenes.OnGround``).
         """
-        if self._reserved is not None:
-            first = self._reserved.plan(q, stance, limb, hold)
-            if first.failure is None:
-                return first
-            logger.info("%s -> %s: no plan keeping %g of mu in reserve (%s); planning with "
-                        "%g of mu", limb, hold, 1.0 - self._reserved._friction,
-                        first.failure.describe(), self._friction)
-            own = self._plan(q, stance, limb, hold)
-            from dataclasses import replace
+        spent, tries = 0.0, 0
+        for reserved in self._reserved:
+            result = reserved._plan(q, stance, limb, hold)
+            spent, tries = spent + result.planning_time, tries + result.attempts
+            if result.failure is None:
+                break
+            logger.info("%s -> %s: no plan at %g of mu (%s)", limb, hold, reserved._friction,
+                        result.failure.describe())
+        else:
+            result = self._plan(q, stance, limb, hold)
+            spent, tries = spent + result.planning_time, tries + result.attempts
+        if not self._reserved:
+            return result
+        from dataclasses import replace
 
-            return replace(own, planning_time=own.planning_time + first.planning_time,
-                           attempts=own.attempts + first.attempts)
-        return self._plan(q, stance, limb, hold)
+        return replace(result, planning_time=spent, attempts=tries)
 
     def _plan(self, q: np.ndarray, stance: Stance, limb: str, hold) -> MoveResult:
         began = time.perf_counter()
@@ -349,7 +374,9 @@ class MovePlanner:
         reason = ""
         for seed, balance in ((q, three.region), (None, three.region), (q, None), (None, None)):
             solution = self.solver.solve(target, seed_q=seed, spec=spec, balance=balance)
-            if not (solution.success or self._near_miss(solution)):
+            # an answer whose only fault is its CoM outside the region is walked into it
+            unbalanced = solution.failure == "unbalanced" and solution.q is not None
+            if not (solution.success or unbalanced or self._near_miss(solution)):
                 reason = reason or f"IK of {target} failed: {solution.reason}"
                 continue
             pad = self.solver.targets(target, spec).pads[limb]
@@ -363,9 +390,24 @@ class MovePlanner:
             found = arrived.explain(goal)
             if found is None:
                 return goal
+            if isinstance(found, StabilityReason):
+                walked = self._walked(goal, target, three, arrived)
+                if walked is not None:
+                    return walked
             reason = reason or (f"the IK of {target} is invalid on the three holds that stay: "
                                 f"{found.describe()}")
         raise self._fail(limb, stance, target, "goal", "ik", reason)
+
+    def _walked(self, q, stance, three, checker) -> np.ndarray | None:
+        """``q`` with its CoM walked into ``three``'s region, every hold of ``stance`` kept
+        (at the centre first, then along :meth:`_ray_aims`), the first that ``checker``
+        passes; None when none does."""
+        com = self.scene.center_of_mass(q)
+        for aim in (None, *self._ray_aims(com, three)):
+            candidate = self._balance(q, stance, three, q, aim=aim)
+            if candidate is not None and checker.explain(candidate) is None:
+                return candidate
+        return None
 
     def _near_miss(self, solution) -> bool:
         """An IK answer whose only fault is a pad a little off its target: the snap onto the
@@ -408,11 +450,21 @@ class MovePlanner:
                 candidates.append(lambda: snapped)
                 candidates.append(lambda: self._balance(snapped, stance, three, q))
         candidates.append(lambda: self._balance(q, stance, three, q))
+        # the centre may lie where the shins meet the next rung up: then walk the CoM along
+        # rays turned away from the centre's direction, each as far as the region's inside
+        for aim in self._ray_aims(self.scene.center_of_mass(q), three):
+            candidates.append(lambda aim=aim: self._balance(q, stance, three, q, aim=aim))
+        result = None
+        motions = 0
         for make in candidates:
             candidate = make()
-            if (candidate is not None and four.is_valid(candidate)
+            if not (candidate is not None and four.is_valid(candidate)
                     and three.com_distance(self.scene.center_of_mass(candidate)) <= 0.0):
-                balanced = candidate
+                continue
+            balanced = candidate
+            result = self.motion.plan(q, balanced, stance)
+            motions += 1
+            if result.success or motions >= SHIFT_MOTIONS:
                 break
         if balanced is None:
             raise self._fail(limb, stance, target, "shift", "unstable",
@@ -421,7 +473,6 @@ class MovePlanner:
                              f"{stance.with_hold(limb, None)} and no collision-free posture on "
                              "the four holds brings it inside",
                              com_distance=three.com_distance(com))
-        result = self.motion.plan(q, balanced, stance)
         if not result.success:
             raise self._fail(limb, stance, target, "shift", result.failure or "invalid",
                              f"shift motion: {result.reason}", detail=result.detail)
@@ -444,13 +495,42 @@ class MovePlanner:
         x = layout.from_configuration(q)
         return layout.to_configuration(x) if kinematics.project(x) else None
 
-    def _balance(self, q, stance, three, holds_q) -> np.ndarray | None:
+    def _ray_aims(self, com: np.ndarray, three) -> list[np.ndarray]:
+        """CoM aims for :meth:`_balance` off the straight line to the region's centre: along
+        the horizontal rays from ``com`` turned by :data:`RAY_TURNS` from it, the first
+        point :attr:`MoveOptions.shift_inside` inside the region (rays that find none within
+        :data:`RAY_REACH` are left out), shortest first."""
+        region = three.region
+        if region.polygon is None:
+            return []
+        centre = region.frame.lift(region.polygon.vertices.mean(axis=0))[0]
+        heading = centre[:2] - com[:2]
+        if float(np.linalg.norm(heading)) < 1e-9:
+            return []
+        heading /= np.linalg.norm(heading)
+        aims = []
+        steps = np.arange(RAY_STEP, RAY_REACH + 1e-12, RAY_STEP)
+        for turn in RAY_TURNS:
+            c, s = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+            direction = np.array([c * heading[0] - s * heading[1],
+                                  s * heading[0] + c * heading[1], 0.0])
+            points = com[None, :] + steps[:, None] * direction[None, :]
+            distance = region.polygon.signed_distance(region.frame.project(points))
+            inside = np.flatnonzero(distance <= -self.options.shift_inside)
+            if len(inside):
+                aims.append((float(steps[inside[0]]), points[inside[0]]))
+        return [point for _, point in sorted(aims, key=lambda pair: pair[0])]
+
+    def _balance(self, q, stance, three, holds_q, aim: np.ndarray | None = None
+                 ) -> np.ndarray | None:
         """``q`` moved, all four holds fixed, until its CoM is :attr:`MoveOptions.shift_inside`
         inside ``three``'s region (Gauss-Newton on the holds and the CoM's horizontal
-        position, least-norm steps); None when that cannot be reached."""
+        position, least-norm steps), the CoM walked straight at ``aim`` (the region's
+        centre when None); None when that cannot be reached."""
         scene = self.scene
         region = three.region
-        centre = region.frame.lift(region.polygon.vertices.mean(axis=0))[0]
+        centre = region.frame.lift(region.polygon.vertices.mean(axis=0))[0] if aim is None \
+            else np.asarray(aim, dtype=float)
         layout = StateLayout(scene, q)
         kinematics = HoldKinematics(scene, layout, [name for name, _ in stance.items()],
                                     holds_q)

@@ -169,13 +169,13 @@ def test_a_friction_reserve_is_tried_first_and_given_up_where_impossible(caged_s
         failure = MoveFailure(limb, str(stance), "target", "swing", "timeout", "no path")
         return MoveResult(limb, stance, stance, (), None, failure, 5.0, 3)
 
-    planner._reserved.plan = no_reserve
+    planner._reserved[0]._plan = no_reserve
     fallback = planner.plan(q, stance, "left_foot", OnRung(1))
     assert fallback.success
     assert fallback.planning_time >= 5.0 and fallback.attempts >= 3 + 1
 
 
-@pytest.mark.parametrize("reserve", [0.0, 1.5, True, "0.8"])
+@pytest.mark.parametrize("reserve", [0.0, 1.5, True, "0.8", (), (0.9, 0.8), (0.8, 0.8)])
 def test_bad_friction_reserve_is_refused(reserve):
     with pytest.raises(PlannerInputError, match="friction_reserve"):
         MoveOptions(friction_reserve=reserve)

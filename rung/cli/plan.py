@@ -51,10 +51,11 @@ def add_parser(subparsers) -> None:
                              "not realise lp's force distribution; the plan's ratios stay "
                              "those at the scene's mu")
     parser.add_argument("--friction-reserve", type=bounded_float(0.0, 1.0, unit=""),
-                        default=None, metavar="R",
+                        nargs="+", default=None, metavar="R",
                         help="plan each move first with every state stable at R times each "
-                             "mu, and only a move that cannot be planned so with the "
-                             "--friction-scale share (default: no such first attempt)")
+                             "mu (several R: tried in increasing order), and only a move that "
+                             "cannot be planned so with the --friction-scale share (default: "
+                             "no such attempts)")
     parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=80, metavar="N",
                         help="moves the search may plan before it gives up (default 80)")
     parser.add_argument("--out", required=True, metavar="FILE",
@@ -99,9 +100,12 @@ def run(args: argparse.Namespace) -> int:
         goal = scene.parse_stance(args.to)
     start = scene.parse_stance(args.start) if args.start else None
     seed_ompl(args.seed)
+    reserve_shares = None
+    if args.friction_reserve is not None:
+        reserve_shares = tuple(sorted(set(args.friction_reserve)))
     options = ClimbOptions(
         max_evaluations=args.max_moves,
-        move=MoveOptions(friction_reserve=args.friction_reserve,
+        move=MoveOptions(friction_reserve=reserve_shares,
                          motion=MotionOptions(planner=args.planner,
                                               time_limit=args.time_limit,
                                               friction_scale=args.friction_scale)),
@@ -144,8 +148,9 @@ def run(args: argparse.Namespace) -> int:
     console = Console(width=max(console.width, 100))  # the summary is wide; never squeeze
     reserve = ("" if args.friction_scale == 1.0
                else f", every state stable at {args.friction_scale:g} mu")
-    if args.friction_reserve is not None and args.friction_reserve < args.friction_scale:
-        reserve += f", each move tried first at {args.friction_reserve:g} mu"
+    tried = [share for share in reserve_shares or () if share < args.friction_scale]
+    if tried:
+        reserve += f", each move tried first at {', '.join(f'{v:g}' for v in tried)} mu"
     summary = table(f"plan: {len(plan.moves)} moves, {plan.duration:.1f} s of motion, "
                     f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)"
                     f"{reserve}",
