@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml constraints.txt
 # goes on: see the README's Replay section for where planned climbs fail today).
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/rung plan --to-rung 4 --out out/demo_plan.json
+	$(BIN)/rung plan --to-rung 4 --friction-reserve 0.8 0.9 --out out/demo_plan.json
 	-$(BIN)/rung replay out/demo_plan.json --plot out/demo_replay.png
 
 test: $(STAMP)

@@ -175,6 +175,71 @@ def test_a_friction_reserve_is_tried_first_and_given_up_where_impossible(caged_s
     assert fallback.planning_time >= 5.0 and fallback.attempts >= 3 + 1
 
 
+def test_ray_aims_lie_inside_the_region_and_turn_off_the_centre(caged_scene):
+    """The shift's extra CoM aims: each is shift_inside inside the three-point region, the
+    nearest such point along its ray, and the rays leave the CoM at the declared turns."""
+    from planner.moves import RAY_STEP, RAY_TURNS
+
+    scene = caged_scene
+    planner = MovePlanner(scene)
+    stance = scene.parse_stance(START)
+    q = planner.solver.solve(stance).q
+    three = planner._checker(stance.with_hold("left_foot", None), q)
+    region = three.region
+    centre = region.frame.lift(region.polygon.vertices.mean(axis=0))[0]
+    com = scene.center_of_mass(q)
+    com[:2] = centre[:2]
+    while three.com_distance(com) < 0.1:  # from the centre out of the region, away from the
+        com += np.array([-0.02, 0.01, 0.0])  # ladder and to the left
+    aims = planner._ray_aims(com, three)
+    assert len(aims) >= 3
+    heading = np.arctan2(*(centre - com)[1::-1])
+    inside = planner.options.shift_inside
+    turns = []
+    for aim in aims:
+        assert three.com_distance(aim) <= -inside + 1e-12
+        offset = aim - com
+        assert abs(offset[2]) < 1e-12
+        length = np.linalg.norm(offset)
+        # one step back along the ray is not yet that far inside
+        assert three.com_distance(com + offset * (length - RAY_STEP) / length) > -inside
+        turn = np.degrees(np.arctan2(offset[1], offset[0]) - heading)
+        turns.append((turn + 180.0) % 360.0 - 180.0)
+    assert all(min(abs(t - r) for r in RAY_TURNS) < 1e-6 for t in turns)
+    lengths = [np.linalg.norm(a - com) for a in aims]
+    assert lengths == sorted(lengths)
+
+
+@pytest.mark.slow
+def test_a_hand_move_keeps_a_friction_reserve_by_a_shift_off_the_centre(caged_scene):
+    """The default climb's first hand move at 0.9 mu, from where its two foot moves leave
+    the robot: the shift straight at the three-point region's centre puts the shins through
+    the next rung up, so the planner walks the CoM along a turned ray (measured: without the
+    rays no posture is found, the CoM 46.7 mm outside the region); the move is planned, and
+    its friction need, recomputed by stability.least_friction_scale from every fifth state's
+    contacts, is at most 0.9."""
+    from planner import MotionOptions
+    from stability import least_friction_scale
+
+    scene = caged_scene
+    seed_ompl(7)
+    stance = scene.parse_stance("left_hand=4,right_hand=4,left_foot=1,right_foot=1")
+    climb = ClimbPlanner(scene).plan(stance, start=scene.parse_stance(START))
+    assert climb.success, climb.failure_text()
+    q = climb.moves[-1].end_q  # where the climb's two foot moves leave the robot
+    planner = MovePlanner(scene, MoveOptions(motion=MotionOptions(friction_scale=0.9)))
+    result = planner.plan(q, stance, "left_hand", OnRung(5))
+    assert result.success, result.failure and result.failure.describe()
+    need = 0.0
+    for segment in result.segments:
+        limits = scene.effector_limits(segment.support)
+        for state in segment.path[::5]:
+            need = max(need, least_friction_scale(
+                scene.contacts(state, segment.support), scene.center_of_mass(state),
+                scene.robot.mass, effector_limits=limits))
+    assert need <= 0.9 + 1e-3
+
+
 @pytest.mark.parametrize("reserve", [0.0, 1.5, True, "0.8", (), (0.9, 0.8), (0.8, 0.8)])
 def test_bad_friction_reserve_is_refused(reserve):
     with pytest.raises(PlannerInputError, match="friction_reserve"):

@@ -8,7 +8,9 @@
 2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
-   to both feet on rung 4 with ``planner.ClimbPlanner`` and replayed at the robot file's finger
+   to both feet on rung 4 with ``planner.ClimbPlanner``, each move at 0.8 and then 0.9 of the
+   friction where it can be (:data:`RESERVE`, as ``make demo`` plans), and replayed at the
+   robot file's finger
    torque, whole, and then move by move (each move alone from its own start, so the moves
    after a failure are measured too), under each of the replay's controls (force control,
    the default, and stiff position servos as the baseline). Every move that fails in physics
@@ -34,6 +36,9 @@ GOAL_RUNG = 4
 #: Upper ends of the friction-need bins the moves' completion is counted in [-] (a plan is
 #: valid up to a need of 1; the last bin also holds moves that need more).
 NEED_BINS = (0.5, 0.8, 1.0)
+#: The planned climbs' friction reserve (``MoveOptions.friction_reserve``): shares of mu
+#: each move is planned at first, as ``make demo`` plans.
+RESERVE = (0.8, 0.9)
 #: The replay's controls compared: the default first, then the baseline.
 CONTROLS = ("force", "position")
 #: Ranges of the variants: (override key, low, high) [m].
@@ -79,7 +84,7 @@ def run(*, repeats: int) -> None:
     from rung.cli.common import add_row, import_quietly, table
 
     import_quietly("pybullet")
-    from planner import ClimbPlanner, build_plan, seed_ompl
+    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
     from scenes import Scene
     from sim.replay import ReplaySettings, move_plan, replay
 
@@ -124,8 +129,9 @@ def run(*, repeats: int) -> None:
     count = max(1, min(int(repeats), MAX_VARIANTS))
 
     climbs = table(
-        f"planned climbs from the ground to feet on rung {GOAL_RUNG}, replayed "
-        f"({count} variants, seed {SEED})",
+        f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
+        f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed ({count} variants, "
+        f"seed {SEED})",
         ("variant", "control", "planned", "moves", "plan [s]", "planning [s]", "completed",
          "moves completed", "worst predicted", "worst measured", "replay wall [s]", "outcome"),
         right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
@@ -156,7 +162,8 @@ def run(*, repeats: int) -> None:
         variant = Scene.load("ladder_caged", overrides=list(overrides))
         began = time.perf_counter()
         try:
-            climb = ClimbPlanner(variant).plan(GOAL_RUNG)
+            climb = ClimbPlanner(variant, ClimbOptions(
+                move=MoveOptions(friction_reserve=RESERVE))).plan(GOAL_RUNG)
         except Exception as error:  # a planner failure is a row, not the end of the bench
             add_row(climbs, label, "-", "error", "-", "-",
                     f"{time.perf_counter() - began:.1f}", "-", "-", "-", "-", "-",
