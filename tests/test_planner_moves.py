@@ -105,13 +105,28 @@ def test_one_move_plan_file_validates(caged_scene, tmp_path):
     assert report.max_strength_ratio <= 1.0
 
 
+def _worst_ratio(scene, result, scale: float, every: int = 1) -> float:
+    """Largest lp ratio over every ``every``-th state of a planned move, from the scene's
+    contacts extracted again at q with every mu times ``scale``."""
+    from stability import Contact
+
+    worst = 0.0
+    for segment in result.segments:
+        limits = scene.effector_limits(segment.support)
+        for q in segment.path[::every]:
+            contacts = [Contact(c.position, c.normal, c.mu * scale, c.max_force, c.effector)
+                        for c in scene.contacts(q, segment.support)]
+            worst = max(worst, evaluate(contacts, scene.center_of_mass(q), scene.robot.mass,
+                                        effector_limits=limits).strength_ratio)
+    return worst
+
+
 @pytest.mark.slow
 def test_a_friction_reserve_holds_at_every_waypoint(caged_scene):
     """Planned with friction_scale 0.2, every waypoint is stable with every mu times 0.2,
     recomputed from q with the scene's contacts scaled; the same move planned without the
     reserve is not (so the reserve is what makes it hold)."""
     from planner import MotionOptions
-    from stability import Contact
 
     scene = caged_scene
     scale = 0.2
@@ -124,16 +139,7 @@ def test_a_friction_reserve_holds_at_every_waypoint(caged_scene):
         q = planner.solver.solve(stance).q
         result = planner.plan(q, stance, "left_foot", OnRung(1))
         assert result.success, result.failure and result.failure.describe()
-        worst = 0.0
-        for segment in result.segments:
-            limits = scene.effector_limits(segment.support)
-            for q in segment.path:
-                contacts = [Contact(c.position, c.normal, c.mu * scale, c.max_force,
-                                    c.effector) for c in scene.contacts(q, segment.support)]
-                verdict = evaluate(contacts, scene.center_of_mass(q), scene.robot.mass,
-                                   effector_limits=limits)
-                worst = max(worst, verdict.strength_ratio)
-        return worst
+        return _worst_ratio(scene, result, scale)
 
     assert worst_ratio(scale) <= 1.0 + 1e-6
     assert worst_ratio(1.0) > 1.0
@@ -145,7 +151,6 @@ def test_a_friction_reserve_is_tried_first_and_given_up_where_impossible(caged_s
     stable at 0.2 mu, recomputed from q); when the reserve attempt fails, the move is planned
     at the full friction and its time and attempts count both."""
     from planner.moves import MoveFailure, MoveResult
-    from stability import Contact
 
     scene = caged_scene
     stance = scene.parse_stance(START)
@@ -154,16 +159,7 @@ def test_a_friction_reserve_is_tried_first_and_given_up_where_impossible(caged_s
     q = planner.solver.solve(stance).q
     kept = planner.plan(q, stance, "left_foot", OnRung(1))
     assert kept.success, kept.failure and kept.failure.describe()
-    worst = 0.0
-    for segment in kept.segments:
-        limits = scene.effector_limits(segment.support)
-        for state in segment.path[::5]:
-            contacts = [Contact(c.position, c.normal, c.mu * 0.2, c.max_force, c.effector)
-                        for c in scene.contacts(state, segment.support)]
-            worst = max(worst, evaluate(contacts, scene.center_of_mass(state),
-                                        scene.robot.mass,
-                                        effector_limits=limits).strength_ratio)
-    assert worst <= 1.0 + 1e-6
+    assert _worst_ratio(scene, kept, 0.2, every=5) <= 1.0 + 1e-6
 
     def no_reserve(q, stance, limb, hold):  # the reserve attempt, failing after 5 s
         failure = MoveFailure(limb, str(stance), "target", "swing", "timeout", "no path")
