@@ -34,6 +34,8 @@ import numpy as np
 import pinocchio as pin
 import pybullet
 
+from stability.wrench import cross
+
 logger = logging.getLogger(__name__)
 
 
@@ -129,7 +131,7 @@ class ContactForceControl:
                 frame = self.pad_frames[limb]
                 J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
                 force = wrench[:3]
-                moment = wrench[3:] - np.cross(data.oMf[frame].translation, force)
+                moment = wrench[3:] - cross(data.oMf[frame].translation, force)
                 tau -= J[:3].T @ force + J[3:].T @ moment
         feedforward = tau[self.v_index]
         current = q[self.q_index]

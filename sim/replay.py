@@ -528,6 +528,7 @@ class _Runner:
             from sim.limits import scale_limits
             from stability import least_friction_scale
             from stability.distribution import distribute_forces
+            from stability.wrench import cross
 
             segment = self.plan.segments[knot[0]]
             waypoint = segment.waypoints[knot[1]]
@@ -554,7 +555,7 @@ class _Runner:
                         limb = self.limb_of_effector(contact.effector)
                         wrench = loads.setdefault(limb, np.zeros(6))
                         wrench[:3] += force
-                        wrench[3:] += np.cross(contact.position, force)
+                        wrench[3:] += cross(contact.position, force)
             self._loads[knot] = loads
         return self._loads[knot]
 
