@@ -519,8 +519,10 @@ class _Runner:
 
     def _load(self, knot: tuple[int, int]) -> dict[str, np.ndarray]:
         """Per limb: the wrench (force [N], moment about the world origin [N m]) the plan's
-        contacts of waypoint ``knot`` carry in the least-norm distribution at the plan's CoM
-        (:func:`stability.distribution.distribute_forces`; cached)."""
+        contacts of waypoint ``knot`` carry at the plan's CoM in the least-norm distribution
+        (:func:`stability.distribution.distribute_forces`) with every mu scaled by the
+        waypoint's friction need (:func:`stability.least_friction_scale`), so that no contact
+        is asked for a larger share of its friction than the stance needs (cached)."""
         if knot not in self._loads:
             from dataclasses import replace
 

@@ -1,6 +1,7 @@
-"""The replay's clock: the plan's waypoints with the finger pauses inserted, and the phases
-(settle, open, track, close, final) that say what the fingers do and which limbs must hold
-which object (see :mod:`sim.replay`)."""
+"""The replay's clock: the plan's waypoints with the finger pauses (and, with force control,
+the load-transfer pauses) inserted, and the phases (settle, unload, open, track, close, load,
+final) that say what the fingers do and which limbs must hold which object; every knot names
+the waypoint whose contacts the commanded loads are (see :mod:`sim.replay`)."""
 
 from __future__ import annotations
 
