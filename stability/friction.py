@@ -10,6 +10,7 @@ inside those of a larger one, so holding is monotone in ``s`` and bisection find
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping, Sequence
 
@@ -17,10 +18,12 @@ import numpy as np
 
 from stability.contact import Contact
 from stability.contact_set import ContactSet
-from stability.errors import StabilityInputError
+from stability.errors import SolverError, StabilityInputError
 from stability.lp import ForceLimitedProblem
 from stability.validation import robot_mass
 from stability.wrench import DEFAULT_GRAVITY, disturbance_wrench, gravity_values
+
+logger = logging.getLogger(__name__)
 
 #: Default resolution of the bisection on the friction scale [-].
 FRICTION_TOLERANCE = 1e-3
@@ -54,7 +57,9 @@ def least_friction_scale(
     Returns:
         ``s`` in [0, 1]: the stance holds (``lp`` strength ratio <= 1) with every ``mu``
         times ``s`` and, unless ``s`` is 0, not with every ``mu`` times ``s - tolerance``;
-        ``inf`` when it does not hold even with the full friction.
+        ``inf`` when it does not hold even with the full friction. A scale below 1 at which
+        the LP solver fails (with almost no friction the LP can be degenerate) counts as not
+        holding: the answer then still holds, and may be up to ``tolerance`` high.
 
     Raises:
         StabilityInputError: an input is invalid (the message names it).
@@ -85,7 +90,17 @@ def least_friction_scale(
             [Contact(c.position, c.normal, c.mu * scale, c.max_force, c.effector)
              for c in contacts], effector_limits, allow_unused_limits=allow_unused_limits)
         problem = ForceLimitedProblem(scaled, load=load if load > 0.0 else None)
-        return all(answer.strength_ratio <= 1.0 for answer in problem.solve_many(wrenches))
+        try:
+            return all(answer.strength_ratio <= 1.0 for answer in problem.solve_many(wrenches))
+        except SolverError as error:
+            if scale >= 1.0:
+                raise
+            # with (almost) no friction the pyramids collapse onto their normals and the LP
+            # can be too degenerate for HiGHS: counted as not holding, which can only raise
+            # the answer (the scale that is returned always holds)
+            logger.debug("least_friction_scale: the LP at %g of mu failed (%s); counted as "
+                         "not holding", scale, error)
+            return False
 
     if not holds(1.0):
         return math.inf

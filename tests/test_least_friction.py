@@ -74,6 +74,40 @@ def test_level_ground_needs_no_friction_and_too_steep_an_incline_cannot_hold():
     assert not _holds_by_linprog(steep, np.array([0.0, 0.0, 0.05]), 10.0, 1.0)
 
 
+def test_a_solver_failure_at_little_friction_counts_as_not_holding(monkeypatch):
+    """With (almost) no friction the LP can be too degenerate for HiGHS (measured on planned
+    ladder stances: 'model_status is Unknown'). Such a failure below the full friction counts
+    as not holding: the answer still holds and stays within the tolerance of the true one;
+    a failure at the full friction is raised."""
+    import stability.friction as friction
+    from stability import SolverError
+
+    real = friction.ForceLimitedProblem
+
+    class FailsBelow(real):
+        """The LP solver, failing whenever a contact's mu is below 0.01."""
+
+        def solve_many(self, wrenches):
+            if float(np.min(self.contact_set.mu)) < 0.01:
+                raise SolverError("HiGHS could not solve the support LP (test)")
+            return super().solve_many(wrenches)
+
+    contacts = _pad_on_incline(math.atan(0.2), 0.4)
+    monkeypatch.setattr(friction, "ForceLimitedProblem", FailsBelow)
+    needed = least_friction_scale(contacts, [0.0, 0.0, 0.05], 10.0)
+    assert needed == pytest.approx(0.5, abs=TOLERANCE)
+    level = least_friction_scale(_pad_on_incline(0.0, 0.5), [0.0, 0.0, 0.05], 10.0)
+    assert 0.0 < level <= 0.02 + TOLERANCE  # needs none; returned: a share that holds
+
+    class AlwaysFails(real):
+        def solve_many(self, wrenches):
+            raise SolverError("HiGHS could not solve the support LP (test)")
+
+    monkeypatch.setattr(friction, "ForceLimitedProblem", AlwaysFails)
+    with pytest.raises(SolverError):
+        least_friction_scale(contacts, [0.0, 0.0, 0.05], 10.0)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_a_ladder_stance_agrees_with_an_independent_lp(seed):
     """Random CoMs behind a ladder, with capped hands: the answer holds by linprog and
