@@ -528,7 +528,7 @@ class _Runner:
 
             from scenes import GRAVITY
             from sim.limits import scale_limits
-            from stability import least_friction_scale
+            from stability import SolverError, least_friction_scale
             from stability.distribution import distribute_forces
             from stability.wrench import cross
 
@@ -544,11 +544,21 @@ class _Runner:
                 least = least_friction_scale(contacts, waypoint.com, self.plan.mass,
                                              effector_limits=limits, gravity=gravity,
                                              allow_unused_limits=True)
+                attempts = [contacts]
                 if math.isfinite(least):
-                    contacts = [replace(c, mu=c.mu * max(least, 1e-3)) for c in contacts]
-                found = distribute_forces(contacts, waypoint.com, self.plan.mass,
-                                          effector_limits=limits, gravity=gravity,
-                                          allow_unused_limits=True)
+                    attempts.insert(0, [replace(c, mu=c.mu * max(least, 1e-3))
+                                        for c in contacts])
+                found = None
+                for attempt in attempts:  # at the friction need, else at the full friction
+                    try:
+                        found = distribute_forces(attempt, waypoint.com, self.plan.mass,
+                                                  effector_limits=limits, gravity=gravity,
+                                                  allow_unused_limits=True)
+                    except SolverError as error:
+                        logger.info("force control: segment %d waypoint %d: %s", *knot, error)
+                        continue
+                    if found is not None:
+                        break
                 if found is None:
                     logger.info("force control: no force distribution holds segment %d "
                                 "waypoint %d; commanding gravity compensation only", *knot)
