@@ -26,7 +26,7 @@ import itertools
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -252,8 +252,6 @@ class MovePlanner:
         self.motion = MotionPlanner(scene, self.options.motion)
         #: Share of the friction every checked state may rely on (the motions' option).
         self._friction = self.options.motion.friction_scale
-        from dataclasses import replace
-
         #: The planners tried first, one per friction reserve share, lowest first.
         self._reserved: tuple[MovePlanner, ...] = tuple(
             MovePlanner(scene, replace(self.options, friction_reserve=None,
@@ -294,8 +292,6 @@ class MovePlanner:
             spent, tries = spent + result.planning_time, tries + result.attempts
         if not self._reserved:
             return result
-        from dataclasses import replace
-
         return replace(result, planning_time=spent, attempts=tries)
 
     def _plan(self, q: np.ndarray, stance: Stance, limb: str, hold) -> MoveResult:
@@ -400,10 +396,8 @@ class MovePlanner:
 
     def _walked(self, q, stance, three, checker) -> np.ndarray | None:
         """``q`` with its CoM walked into ``three``'s region, every hold of ``stance`` kept
-        (at the centre first, then along :meth:`_ray_aims`), the first that ``checker``
-        passes; None when none does."""
-        com = self.scene.center_of_mass(q)
-        for aim in (None, *self._ray_aims(com, three)):
+        (:meth:`_walk_aims`), the first that ``checker`` passes; None when none does."""
+        for aim in self._walk_aims(q, three):
             candidate = self._balance(q, stance, three, q, aim=aim)
             if candidate is not None and checker.explain(candidate) is None:
                 return candidate
@@ -449,10 +443,7 @@ class MovePlanner:
             if snapped is not None and four.is_valid(snapped):
                 candidates.append(lambda: snapped)
                 candidates.append(lambda: self._balance(snapped, stance, three, q))
-        candidates.append(lambda: self._balance(q, stance, three, q))
-        # the centre may lie where the shins meet the next rung up: then walk the CoM along
-        # rays turned away from the centre's direction, each as far as the region's inside
-        for aim in self._ray_aims(self.scene.center_of_mass(q), three):
+        for aim in self._walk_aims(q, three):
             candidates.append(lambda aim=aim: self._balance(q, stance, three, q, aim=aim))
         result = None
         motions = 0
@@ -494,6 +485,12 @@ class MovePlanner:
                                     holds_q)
         x = layout.from_configuration(q)
         return layout.to_configuration(x) if kinematics.project(x) else None
+
+    def _walk_aims(self, q: np.ndarray, three) -> list[np.ndarray | None]:
+        """Where :meth:`_balance` walks the CoM of ``q``, in turn: the region's centre (None),
+        then, as the centre may lie where the shins meet the next rung up, along the rays of
+        :meth:`_ray_aims`."""
+        return [None, *self._ray_aims(self.scene.center_of_mass(q), three)]
 
     def _ray_aims(self, com: np.ndarray, three) -> list[np.ndarray]:
         """CoM aims for :meth:`_balance` off the straight line to the region's centre: along

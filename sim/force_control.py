@@ -85,6 +85,8 @@ class ContactForceControl:
         self.q_index = np.array([model.joints[model.getJointId(n)].idx_q
                                  for n in self.joints], dtype=int)
         self.limit = limit[heavy]
+        #: where each torque-controlled joint sits among :attr:`all_joints`
+        self._state_slots = [self.all_joints.index(n) for n in self.joints]
         #: PD gains [N m/rad, N m s/rad].
         self.kp = stiffness[heavy]
         self.kd = 2.0 * damping * np.sqrt(self.kp * inertia[heavy])
@@ -112,8 +114,7 @@ class ContactForceControl:
         T = sim.base_pose()
         q[:3] = T[:3, 3]
         q[3:7] = pin.Quaternion(T[:3, :3]).coeffs()
-        velocity = {name: s[1] for name, s in zip(self.all_joints, states, strict=True)}
-        return q, np.array([velocity[n] for n in self.joints])
+        return q, np.array([states[i][1] for i in self._state_slots])
 
     def torques(self, targets: np.ndarray, velocities: np.ndarray,
                 wrenches: Mapping[str, np.ndarray]) -> np.ndarray:

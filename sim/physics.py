@@ -221,22 +221,6 @@ class Simulation:
         shape (n,), with velocity targets ``velocities`` [rad/s] (zero when None); the torque
         limits stay those set at construction. ``slots`` (indices into :attr:`servo_joints`)
         limits this to those servos; the others keep their mode."""
-        if slots is not None:
-            slots = np.asarray(slots, dtype=int)
-            positions = np.asarray(positions, dtype=float)[slots]
-            velocities = None if velocities is None else np.asarray(velocities, float)[slots]
-            indices = [self._joint_indices[i] for i in slots]
-            forces = [self._servo_forces[i] for i in slots]
-            count = len(indices)
-            pybullet.setJointMotorControlArray(
-                self.loaded.robot, indices, pybullet.POSITION_CONTROL,
-                targetPositions=positions.tolist(),
-                targetVelocities=(np.zeros(count) if velocities is None
-                                  else velocities).tolist(),
-                forces=forces, positionGains=[self.settings.position_gain] * count,
-                velocityGains=[self.settings.velocity_gain] * count,
-                physicsClientId=self.client)
-            return
         count = len(self._joint_indices)
         positions = np.asarray(positions, dtype=float)
         velocities = np.zeros(count) if velocities is None else np.asarray(velocities, float)
@@ -245,15 +229,21 @@ class Simulation:
                 f"track: positions and velocities must have shape ({count},), got "
                 f"{positions.shape} and {velocities.shape}"
             )
+        indices, forces = self._joint_indices, self._servo_forces
+        if slots is not None:
+            slots = np.asarray(slots, dtype=int)
+            positions, velocities = positions[slots], velocities[slots]
+            indices = [indices[i] for i in slots]
+            forces = [forces[i] for i in slots]
         pybullet.setJointMotorControlArray(
             self.loaded.robot,
-            self._joint_indices,
+            indices,
             pybullet.POSITION_CONTROL,
             targetPositions=positions.tolist(),
             targetVelocities=velocities.tolist(),
-            forces=self._servo_forces,
-            positionGains=[self.settings.position_gain] * count,
-            velocityGains=[self.settings.velocity_gain] * count,
+            forces=forces,
+            positionGains=[self.settings.position_gain] * len(indices),
+            velocityGains=[self.settings.velocity_gain] * len(indices),
             physicsClientId=self.client,
         )
 

@@ -395,7 +395,9 @@ class _Runner:
                     [servo.index(n) for n in self.control.joints], dtype=int)
                 logger.info("force control: %d joints torque-controlled, position servos "
                             "on %s", len(torqued), ", ".join(self.control.light) or "none")
-                self.limb_of_effector = _effector_limbs(robot.limbs)
+                #: effector name -> its limb (the palm or sole, and a hand's fingers)
+                self.limb_of_effector = {effector: limb for limb in robot.limbs
+                                         for effector in scene.limb_effectors(limb)}
                 self._loads: dict[tuple[int, int], dict[str, np.ndarray]] = {}
                 self.grip = 1.0
             if video is not None:
@@ -564,7 +566,12 @@ class _Runner:
                                 "waypoint %d; commanding gravity compensation only", *knot)
                 else:
                     for contact, force in zip(found.contacts, found.forces, strict=True):
-                        limb = self.limb_of_effector(contact.effector)
+                        limb = self.limb_of_effector.get(contact.effector)
+                        if limb is None:
+                            raise ReplayInputError.for_field(
+                                f"segments[{knot[0]}].waypoints[{knot[1]}].contacts.effector",
+                                contact.effector,
+                                f"an effector of a limb ({', '.join(self.limb_of_effector)})")
                         wrench = loads.setdefault(limb, np.zeros(6))
                         wrench[:3] += force
                         wrench[3:] += cross(contact.position, force)
@@ -853,21 +860,6 @@ class _Runner:
             plan_duration=plan.duration, simulated_time=simulated, wall_time=wall,
             steps=steps,
         )
-
-
-def _effector_limbs(limbs) -> Callable[[str], str]:
-    """effector name -> its limb: the limb's own name, or it followed by ``_`` and a part
-    (``left_hand_fingers``)."""
-    names = sorted(limbs, key=len, reverse=True)
-
-    def limb_of(effector: str) -> str:
-        for name in names:
-            if effector == name or effector.startswith(name + "_"):
-                return name
-        raise ReplayInputError.for_field("contacts.effector", effector,
-                                         f"an effector of a limb ({', '.join(sorted(limbs))})")
-
-    return limb_of
 
 
 def _pace(wall_start: float, simulated: float) -> None:

@@ -101,7 +101,7 @@ def test_engine_contact_forces_are_the_commanded_ones(ladder_stance):
     commanded: dict[str, np.ndarray] = {}
     wrenches: dict[str, np.ndarray] = {}
     for contact, force in zip(found.contacts, found.forces, strict=True):
-        limb = next(n for n in scene.robot.limbs if contact.effector.startswith(n))
+        limb = next(n for n in scene.robot.limbs if contact.effector in scene.limb_effectors(n))
         commanded[limb] = commanded.get(limb, np.zeros(3)) + force
         wrench = wrenches.setdefault(limb, np.zeros(6))
         wrench[:3] += force
