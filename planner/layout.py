@@ -70,23 +70,28 @@ class StateLayout:
         x = self.vector(state)
         q = self.reference.copy()
         if self.base:
-            q[:3] = x[:3]
-            # quaternion of R_reference exp3(r): q_reference * (sin(t/2) r/t, cos(t/2)),
-            # written out (this runs once per projection step)
-            rx, ry, rz = float(x[3]), float(x[4]), float(x[5])
-            angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-            if angle < 1e-9:
-                scale, bw = 0.5, 1.0
-            else:
-                scale, bw = math.sin(0.5 * angle) / angle, math.cos(0.5 * angle)
-            bx, by, bz = rx * scale, ry * scale, rz * scale
-            ax, ay, az, aw = self._quaternion
-            q[3] = aw * bx + bw * ax + ay * bz - az * by
-            q[4] = aw * by + bw * ay + az * bx - ax * bz
-            q[5] = aw * bz + bw * az + ax * by - ay * bx
-            q[6] = aw * bw - ax * bx - ay * by - az * bz
+            self.write_base(x, q)
         q[self.q_index] = x[self.offset:]
         return q
+
+    def write_base(self, x: np.ndarray, q: np.ndarray) -> None:
+        """Write the base of the state vector ``x`` into ``q[:7]``, the free-flyer part of a
+        configuration: position [m], then the quaternion (x, y, z, w) of R_reference exp3(r)."""
+        px, py, pz, rx, ry, rz = x[:6].tolist()
+        q[0], q[1], q[2] = px, py, pz
+        # q_reference * (sin(t/2) r/t, cos(t/2)), written out (this runs once per
+        # projection step)
+        angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if angle < 1e-9:
+            scale, bw = 0.5, 1.0
+        else:
+            scale, bw = math.sin(0.5 * angle) / angle, math.cos(0.5 * angle)
+        bx, by, bz = rx * scale, ry * scale, rz * scale
+        ax, ay, az, aw = self._quaternion
+        q[3] = aw * bx + bw * ax + ay * bz - az * by
+        q[4] = aw * by + bw * ay + az * bx - ax * bz
+        q[5] = aw * bz + bw * az + ax * by - ay * bx
+        q[6] = aw * bw - ax * bx - ay * by - az * bz
 
     def from_configuration(self, q: np.ndarray) -> np.ndarray:
         """The state vector of a configuration, shape (dimension,)."""

@@ -1,5 +1,6 @@
-"""The hold constraint: analytic Jacobian against finite differences, and a projection that
-lands on the holds within the joint limits."""
+"""The hold constraint: analytic Jacobian against finite differences, the holding chains'
+kinematics against the full model's, least-norm steps against numpy's pseudo-inverse, and a
+projection that lands on the holds within the joint limits."""
 
 from __future__ import annotations
 
@@ -8,11 +9,26 @@ import pinocchio as pin
 import pytest
 
 from ik import StanceSolver
+from planner import constraint
 from planner.constraint import PROJECTION_TOLERANCE, HoldKinematics, hold_constraint
 from planner.layout import StateLayout
 
 FOUR = "left_hand=6,right_hand=6,left_foot=2,right_foot=2"
 HOLDING = ("left_hand", "right_hand", "right_foot")
+#: The free left foot's joints (they move no holding pad).
+FREE_FOOT = ("left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee",
+             "left_ankle_pitch", "left_ankle_roll")
+
+
+def full_residual(kinematics: HoldKinematics, x: np.ndarray) -> np.ndarray:
+    """The hold rows at ``x`` from the scene's full model (every joint, all frames),
+    independently of the holding chains' reduced model."""
+    model = kinematics.scene.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, kinematics.layout.to_configuration(x))
+    return np.concatenate([pin.log6(target.inverse() * data.oMf[frame]).vector
+                           for frame, target in zip(kinematics.frames, kinematics.targets,
+                                                    strict=True)])
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +106,7 @@ def test_projection_lands_on_the_holds_within_limits(kinematics, caged_scene, po
         x = x0 + rng.normal(scale=0.03, size=layout.dimension)
         if kinematics.project(x):
             converged += 1
-            assert np.max(np.abs(kinematics.residual(x))) <= PROJECTION_TOLERANCE
+            assert np.max(np.abs(full_residual(kinematics, x))) <= PROJECTION_TOLERANCE
             joints = x[layout.offset:]
             assert np.all(joints >= layout.joint_lower) and np.all(joints <= layout.joint_upper)
     assert converged >= 18
@@ -113,3 +129,84 @@ def test_ompl_constraint_wraps_the_kinematics(kinematics, pose):
     assert constraint.project(x)
     assert constraint.isSatisfied(x)
     del constraint
+
+
+def test_holding_chains_match_the_full_model(kinematics):
+    """The reduced model's residual is the full model's, at states that also move the free
+    limb; its Jacobian is the full model's by finite differences, with zero
+    columns for the joints that move no holding pad."""
+    rng = np.random.default_rng(6)
+    layout = kinematics.layout
+    x0 = layout.from_configuration(layout.reference)
+    free_foot = [layout.offset + layout.joints.index(name) for name in FREE_FOOT]
+    for _ in range(3):
+        x = x0 + rng.normal(scale=0.05, size=len(x0))
+        np.testing.assert_allclose(kinematics.residual(x), full_residual(kinematics, x),
+                                   atol=1e-12)
+        _, jacobian = kinematics.evaluate(x)
+        numeric = np.zeros_like(jacobian)
+        h = 1e-7
+        for i in range(len(x)):
+            plus, minus = x.copy(), x.copy()
+            plus[i] += h
+            minus[i] -= h
+            numeric[:, i] = (full_residual(kinematics, plus)
+                             - full_residual(kinematics, minus)) / (2 * h)
+        np.testing.assert_allclose(jacobian, numeric, atol=1e-7)
+        assert not jacobian[:, free_foot].any()
+
+
+def test_projection_leaves_the_free_limb_alone(kinematics):
+    """The free foot's joints move no holding pad: the least-norm steps leave them as they
+    were (within the joint limits)."""
+    rng = np.random.default_rng(7)
+    layout = kinematics.layout
+    free_foot = [layout.offset + layout.joints.index(name) for name in FREE_FOOT]
+    x = layout.from_configuration(layout.reference)
+    x += rng.normal(scale=0.01, size=len(x))
+    x = np.clip(x, np.r_[np.full(6, -np.inf), layout.joint_lower],
+                np.r_[np.full(6, np.inf), layout.joint_upper])
+    before = x[free_foot].copy()
+    assert kinematics.project(x)
+    np.testing.assert_array_equal(x[free_foot], before)
+
+
+@pytest.mark.parametrize("frozen", [None, (0, 7, 20)])
+def test_step_solver_is_the_least_norm_step(frozen, monkeypatch):
+    """A step is numpy's pseudo-inverse solution over the free columns (zero elsewhere), by
+    the Cholesky factor and, when that fails, by the damped Gram matrix's inverse."""
+    rng = np.random.default_rng(8)
+    jacobian = rng.normal(size=(18, 33))
+    residual = rng.normal(size=18)
+    free = None
+    expected = np.zeros(33)
+    if frozen is None:
+        expected[:] = -np.linalg.pinv(jacobian) @ residual
+    else:
+        free = np.ones(33, dtype=bool)
+        free[list(frozen)] = False
+        expected[free] = -np.linalg.pinv(jacobian[:, free]) @ residual
+    solver = constraint._StepSolver(jacobian, free)
+    assert solver.factor is not None
+    np.testing.assert_allclose(solver.step(residual), expected, atol=1e-9)
+    # the same step where the Cholesky factorization reports failure
+    monkeypatch.setattr(constraint.lapack, "dpotrf", lambda gram, **_: (gram, 1))
+    solver = constraint._StepSolver(jacobian, free)
+    assert solver.factor is None
+    np.testing.assert_allclose(solver.step(residual), expected, atol=1e-9)
+
+
+def test_retargeted_projection_lands_on_the_new_hold(caged_scene, pose):
+    """After ``retarget``, the residual is measured from the new hold pose."""
+    layout = StateLayout(caged_scene, pose)
+    kinematics = HoldKinematics(caged_scene, layout, HOLDING, pose)
+    moved = kinematics.targets[2].copy()
+    moved.translation = moved.translation + np.array([0.0, 0.0, 0.01])  # 10 mm up
+    kinematics.retarget(2, moved)
+    x = layout.from_configuration(pose)
+    np.testing.assert_allclose(kinematics.residual(x), full_residual(kinematics, x),
+                               atol=1e-12)
+    # the sole's rows: a pure 10 mm offset (log6 of a translation is that translation)
+    assert abs(np.linalg.norm(kinematics.residual(x)[12:15]) - 0.01) < 1e-12
+    assert kinematics.project(x)
+    assert np.max(np.abs(full_residual(kinematics, x))) <= PROJECTION_TOLERANCE
