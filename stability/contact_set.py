@@ -73,35 +73,30 @@ class ContactSet:
         if not contacts:
             raise StabilityInputError.for_field("contacts", [], "at least one Contact")
         index_of: dict[str, int] = {}
+        effector_index, mu, max_force = [], [], []
         for index, contact in enumerate(contacts):
             if not isinstance(contact, Contact):
                 raise StabilityInputError.for_field(f"contacts[{index}]", contact,
                                                     "a stability.Contact")
-            index_of.setdefault(contact.effector, len(index_of))
+            effector_index.append(index_of.setdefault(contact.effector, len(index_of)))
+            mu.append(contact.mu)
+            max_force.append(contact.max_force)
         edges = check_edges(edges)
         effectors = tuple(index_of)
         limits = _check_effector_limits(effector_limits, effectors, allow_unused_limits)
         # Contacts are validated on construction: stack them without copying per field.
         n = len(contacts)
         positions = np.concatenate([c.position for c in contacts]).reshape(n, 3)
-        fields = {
-            "positions": positions,
-            "normals": np.concatenate([c.normal for c in contacts]).reshape(n, 3),
-            "mu": np.array([c.mu for c in contacts]),
-            "max_force": np.array([c.max_force for c in contacts]),
-            "effector_index": np.array([index_of[c.effector] for c in contacts]),
-            # positions.mean(axis=0), without its Python-level wrapper
-            "reference": np.add.reduce(positions, axis=0) / n,
-        }
-        for array in fields.values():
+        normals = np.concatenate([c.normal for c in contacts]).reshape(n, 3)
+        friction_and_caps = np.array([mu, max_force])  # one conversion for both rows
+        mu, max_force = friction_and_caps
+        effector_index = np.array(effector_index)
+        reference = np.add.reduce(positions, axis=0) / n  # the mean, without its wrapper
+        for array in (positions, normals, mu, max_force, effector_index, reference):
             array.setflags(write=False)
-        return cls(
-            contacts=contacts,
-            effectors=effectors,
-            effector_limits=limits,
-            edges=edges,
-            **fields,
-        )
+        return cls(contacts=contacts, positions=positions, normals=normals, mu=mu,
+                   max_force=max_force, effectors=effectors, effector_index=effector_index,
+                   effector_limits=limits, edges=edges, reference=reference)
 
     def __len__(self) -> int:
         return len(self.contacts)

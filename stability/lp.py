@@ -49,9 +49,11 @@ from __future__ import annotations
 
 import logging
 import math
+import operator
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import daqp
 import numpy as np
@@ -129,30 +131,56 @@ def consistent(reduction: np.ndarray, target: np.ndarray) -> bool:
 
 
 #: Moment template: for ``h = (1, l / L)`` (a contact's lever over the length scale), the
-#: (3, 6) matrix ``(h @ _LEVER).reshape(3, 6)`` maps a force row ``f`` to ``(f, l x f / L)``.
+#: (3, 6) matrix ``(h @ _LEVER).reshape(3, 6)`` maps a force row ``f`` to ``(f, l x f / L)``;
+#: computed as ``l / L @ _LEVER[1:] + _LEVER[0]`` for every contact at once.
 _LEVER = np.zeros((4, 18))
 _LEVER[0, [0, 7, 14]] = 1.0  # the force itself
 _LEVER[3, 4], _LEVER[2, 5] = 1.0, -1.0  # x: (0, lz, -ly)
 _LEVER[3, 9], _LEVER[1, 11] = -1.0, 1.0  # y: (-lz, 0, lx)
 _LEVER[2, 15], _LEVER[1, 16] = 1.0, -1.0  # z: (ly, -lx, 0)
 _LEVER.setflags(write=False)
+#: Its lever rows and its force row, sliced once.
+_LEVER_ROWS, _LEVER_FORCE = _LEVER[1:], _LEVER[0]
 #: No indices.
 _NONE = np.zeros(0, dtype=int)
 _NONE.setflags(write=False)
+#: No effector caps [N].
+_NO_CAPS = np.zeros(0)
+_NO_CAPS.setflags(write=False)
+
+
+def _largest_error(values: list[float], target: list[float]) -> float:
+    """``max |values - target|``, or ``inf`` when any difference is not finite."""
+    errors = [abs(value - want) for value, want in zip(values, target, strict=True)]
+    # (A sum of absolute values is finite exactly when every entry is.)
+    return max(errors) if math.isfinite(sum(errors)) else math.inf
+
+
+class _Layout(NamedTuple):
+    """Index arrays of ``n`` contacts of ``r`` edges each (read-only, shared by every problem
+    of that layout)."""
+
+    owner: np.ndarray  #: (m,) the contact of each edge
+    membership: np.ndarray  #: (n, m) 1 where edge k belongs to contact i
+    contacts: np.ndarray  #: (n,) 0 .. n - 1
 
 
 @lru_cache(maxsize=64)
-def _layout(n: int, r: int) -> tuple[np.ndarray, ...]:
-    """Index arrays of ``n`` contacts of ``r`` edges each, read-only: ``owner`` (n r,), the
-    contact of each edge; ``edges`` (n r,), ``0 .. n r - 1``; ``membership`` (n, n r), 1 where
-    edge ``k`` belongs to contact ``i``; ``contacts`` (n,), ``0 .. n - 1``; and ``6 + owner``,
-    the dual's column of each edge's contact cap."""
-    owner = np.repeat(np.arange(n), r)
-    membership = np.repeat(np.eye(n), r, axis=1)
-    arrays = (owner, np.arange(n * r), membership, np.arange(n), 6 + owner)
-    for array in arrays:
+def _layout(n: int, r: int) -> _Layout:
+    """The :class:`_Layout` of ``n`` contacts with ``r`` edges each."""
+    layout = _Layout(np.repeat(np.arange(n), r), np.repeat(np.eye(n), r, axis=1), np.arange(n))
+    for array in layout:
         array.setflags(write=False)
-    return arrays
+    return layout
+
+
+def _frictionless(layout: _Layout, mu: np.ndarray, columns: np.ndarray, r: int):
+    """``(layout, columns)`` with a frictionless contact's (``mu = 0``) ``r`` edges reduced
+    to its first, its normal."""
+    keep = np.ones((len(mu), r), dtype=bool)
+    keep[mu == 0.0, 1:] = False
+    keep = keep.ravel()
+    return _Layout(layout.owner[keep], layout.membership[:, keep], layout.contacts), columns[keep]
 
 
 @lru_cache(maxsize=64)
@@ -250,47 +278,34 @@ class ForceLimitedProblem:
         #: Solves answered by HiGHS rather than by the fast path.
         self.fallbacks = 0
         cs = contact_set
-        n, r = len(cs), cs.edges
-        # (Float arithmetic on the levers: a numpy call per step would cost more.)
-        levers = (cs.positions - cs.reference).tolist()
-        spread = math.sqrt(max(x * x + y * y + z * z for x, y, z in levers))
+        n, r = len(cs.contacts), cs.edges
+        levers = cs.positions - cs.reference  # (n, 3) [m]
+        # (Float arithmetic on the spread: a numpy call per step would cost more.)
+        spread = math.sqrt(max(x * x + y * y + z * z for x, y, z in levers.tolist()))
         self._length_scale = max(spread, 1e-2)
         # Edge j of contact i is circle_j @ frame_i; its column of the Newton-Euler rows is
         # (e, l x e / L) = circle_j @ frame_i @ [I | S(l_i)^T / L], built for all at once.
-        inverse = 1.0 / self._length_scale
-        homogeneous = np.array([(1.0, x * inverse, y * inverse, z * inverse)
-                                for x, y, z in levers])
-        wrench_rows = scaled_frames(cs.normals, cs.mu) @ (homogeneous @ _LEVER).reshape(n, 3, 6)
-        columns = edge_circle(r) @ wrench_rows  # (n, r, 6)
-        owner, edges, membership, self._contacts, cover_columns = _layout(n, r)
-        #: Every contact has r edges (none is frictionless): a contiguous block of r each.
-        self._uniform = bool(np.logical_and.reduce(cs.mu > 0.0))
-        if self._uniform:
-            columns = columns.reshape(n * r, 6)
-        else:  # a frictionless contact has one edge, its normal
-            keep = np.ones((n, r), dtype=bool)
-            keep[cs.mu == 0.0, 1:] = False
-            keep = keep.ravel()
-            columns = columns.reshape(n * r, 6)[keep]
-            owner = owner[keep]
-            edges = np.arange(len(owner))
-            cover_columns = 6 + owner
-            membership = membership[:, keep]
-        self._owner = owner
-        self._edges = edges
-        self._cover_columns = cover_columns  # column 6 + i of contact i's cap, per edge
-        self._n_edges = len(owner)
+        lever_maps = np.multiply(levers, 1.0 / self._length_scale) @ _LEVER_ROWS + _LEVER_FORCE
+        wrench_rows = scaled_frames(cs.normals, cs.mu) @ lever_maps.reshape(n, 3, 6)
+        columns = (edge_circle(r) @ wrench_rows).reshape(n * r, 6)
+        layout = _layout(n, r)
+        if min(cs.mu.tolist()) == 0.0:  # a frictionless contact has one edge, its normal
+            layout, columns = _frictionless(layout, cs.mu, columns, r)
+        self._owner = layout.owner  # (m,) the contact of each edge
+        self._membership = layout.membership  # (n, m)
+        self._contacts = layout.contacts
+        self._n_edges = len(layout.owner)
         self._columns = columns  # (m, 6): the dual's rows G_k (edge, moment / spread)
         self._G = columns.T  # (6, m) Newton-Euler over edge weights
-        self._membership = membership  # (n, m)
         limits = cs.effector_limits
-        self._effector_caps = np.array(list(limits.values()), dtype=float)
+        self._effector_caps = _NO_CAPS  # (e,) [N]
         self._per_effector = None  # (e, n) membership of the capped effectors' contacts
         self._effector_membership = None  # (e, m)
         if limits:
+            self._effector_caps = np.array(list(limits.values()), dtype=float)
             limited = np.array([cs.effectors.index(name) for name in limits], dtype=int)
             self._per_effector = (cs.effector_index[None, :] == limited[:, None]).astype(float)
-            self._effector_membership = self._per_effector @ membership
+            self._effector_membership = self._per_effector @ self._membership
         self._load: float | None = None
         self._model = None
         self._repair_cache: np.ndarray | None = None
@@ -314,26 +329,47 @@ class ForceLimitedProblem:
     def _prepare(self, load: float) -> None:
         if not (math.isfinite(load) and load > 0.0):
             raise StabilityInputError.for_field("load", load, "a finite number > 0 [N]")
-        cs = self.contact_set
-        n = len(cs)
         self._load = load
         moment_scale = load * self._length_scale
         self._scale = np.array([load, load, load, moment_scale, moment_scale, moment_scale])
-        m = self._n_edges
-        owner = self._owner
-        # Caps the solver sees: (P / cap) * (edge sums) <= s, for caps below UNBOUNDED_CAP
-        # loads, as dual rows G_k . y - sum_caps coef z_cap <= 0 (one z per kept cap).
+        # Each contact's share of its cap per unit of its edge weights' sum [-].
+        shares = load / self.contact_set.max_force
+        A = self._dual_rows(load, shares)
+        self._dual_A = A
+        self._edge_rows = A[: self._n_edges]  # G_k . y - cover_k . z per edge
+        self._repair_cache = None
+        self._checks = self._check_rows(load, shares)
+        n_dual = A.shape[1]
+        self._n_dual = n_dual
+        self._cost = np.zeros(n_dual)
+        self._cost_head = self._cost[:6]
+        budget = n_dual > 6
+        if self._shared_workspace:
+            self._model = _SHARED.model(n_dual, A, self._cost, budget)
+        else:
+            self._model = _new_dual_model(n_dual, A, self._cost, budget)
+
+    def _dual_rows(self, load: float, shares: np.ndarray) -> np.ndarray:
+        """The dual's rows ``(m + 1, 6 + k)``: ``G_k . y - sum_caps coef z_cap <= 0`` per edge,
+        one ``z`` per cap the solver keeps (those below :data:`UNBOUNDED_CAP` loads), then the
+        budget ``sum z <= 1`` (no budget row when no cap is kept). Sets which caps are kept and
+        the loose repair's weight."""
+        cs = self.contact_set
+        n, m = len(cs.contacts), self._n_edges
         caps = cs.max_force.tolist()
         if self.capped:
-            contact_coef = load / cs.max_force
+            contact_coef = shares
             all_kept = load / max(caps) >= 1.0 / UNBOUNDED_CAP
         else:  # the cone ignores the caps: bound each contact by the load instead
             contact_coef = np.ones(n)
             all_kept = True
         if all_kept:
             self._kept_contacts = self._contacts
+            cover = self._membership
         else:
             self._kept_contacts = np.flatnonzero(contact_coef >= 1.0 / UNBOUNDED_CAP)
+            contact_coef = contact_coef[self._kept_contacts]
+            cover = self._membership[self._kept_contacts]
         kc = len(self._kept_contacts)
         kept_effectors: list[int] = []
         effector_coef: list[float] = []
@@ -343,25 +379,15 @@ class ForceLimitedProblem:
                               if coef >= 1.0 / UNBOUNDED_CAP]
         self._kept_effectors = np.array(kept_effectors, dtype=int) if kept_effectors else _NONE
         k = kc + len(kept_effectors)
-        n_dual = 6 + k
-        A = np.zeros((m + (1 if k else 0), n_dual))
+        A = np.zeros((m + (1 if k else 0), 6 + k))
         A[:m, :6] = self._columns
-        if all_kept:  # column 6 + i for contact i
-            A[self._edges, self._cover_columns] = np.negative(contact_coef)[owner]
-        elif kc:
-            column_of = np.full(n, -1)
-            column_of[self._kept_contacts] = np.arange(kc)
-            columns = column_of[owner]
-            covered = columns >= 0
-            A[np.flatnonzero(covered), 6 + columns[covered]] = -contact_coef[owner[covered]]
+        if kc:  # column 6 + j for the j-th kept contact
+            np.multiply(cover.T, np.negative(contact_coef), out=A[:m, 6 : 6 + kc])
         if kept_effectors:
             coef = np.array([effector_coef[e] for e in kept_effectors])
             A[:m, 6 + kc :] = self._effector_membership[kept_effectors].T * -coef
         if k:
             A[m, 6:] = 1.0  # the budget: sum z <= 1
-        self._dual_A = A
-        self._edge_rows = A[:m]  # G_k . y - cover_k . z per edge
-        self._repair_cache = None
         # The loose repair of the lower bound (every kept cap's multiplier raised by the
         # largest row violation over its coefficient) needs every edge covered by its own
         # contact's cap; then the raise costs sum(1 / coef) in total.
@@ -371,34 +397,24 @@ class ForceLimitedProblem:
             self._repair_weight = sum(caps) / load  # sum of cap / load
         else:
             self._repair_weight = float(n)
-        # One product of ``_checks`` with the edge weights gives the Newton-Euler rows, every
-        # real cap's share (kept or not) and the contact forces [N].
+        return A
+
+    def _check_rows(self, load: float, shares: np.ndarray) -> np.ndarray:
+        """``(6 + n_caps + 3 n, m)``: one product with the edge weights gives the Newton-Euler
+        rows (scaled), every real cap's share (kept or not) and the contact forces [N]."""
+        n, m = len(self.contact_set.contacts), self._n_edges
         n_caps = n + len(self._effector_caps)
-        checks = np.zeros((6 + n_caps + 3 * n, m))
+        self._n_caps = n_caps
+        checks = np.empty((6 + n_caps + 3 * n, m))
         checks[:6] = self._G
-        shares = contact_coef if self.capped else load / cs.max_force
         np.multiply(self._membership, shares[:, None], out=checks[6 : 6 + n])
         if len(self._effector_caps):
             np.multiply(self._effector_membership, (load / self._effector_caps)[:, None],
                         out=checks[6 + n : 6 + n_caps])
-        directions = self._columns[:, :3] * load  # (m, 3) edge forces at unit weight [N]
-        if self._uniform:  # block i of the force rows: contact i's r edge forces
-            r = m // n
-            blocks = checks[6 + n_caps :].reshape(n, 3, n, r)
-            blocks[self._contacts, :, self._contacts, :] = (
-                directions.reshape(n, r, 3).transpose(0, 2, 1))
-        else:
-            checks[6 + n_caps :] = (
-                self._membership[:, None, :] * directions.T[None]).reshape(3 * n, m)
-        self._checks = checks
-        self._n_caps = n_caps
-        self._cost = np.zeros(n_dual)
-        self._cost_head = self._cost[:6]
-        self._n_dual = n_dual
-        if self._shared_workspace:
-            self._model = _SHARED.model(n_dual, A, self._cost, bool(k))
-        else:
-            self._model = _new_dual_model(n_dual, A, self._cost, bool(k))
+        # Row 3 i + a: axis a of the force of contact i, summed over its edges [N].
+        forces = checks[6 + n_caps :].reshape(n, 3, m)
+        np.multiply(self._membership[:, None, :], (self._G[:3] * load)[None], out=forces)
+        return checks
 
     @property
     def _cover(self) -> np.ndarray:
@@ -474,15 +490,15 @@ class ForceLimitedProblem:
             return self._exact(b)
         u = np.maximum(info["lam"][self._n_dual : self._n_dual + self._n_edges], 0.0)
         values = self._checks @ u
-        errors = (values[:6] - b).tolist()
-        # (A sum of absolute values is finite exactly when every entry is.)
-        residual = max(map(abs, errors)) if math.isfinite(sum(map(abs, errors))) else math.inf
+        checked = values[: 6 + self._n_caps].tolist()  # Newton-Euler rows, then cap shares
+        target = b.tolist()
+        residual = _largest_error(checked[:6], target)
         if residual <= FEASIBILITY_TOLERANCE:
             forces = values[6 + self._n_caps :].reshape(-1, 3)
             if not self.capped:  # forces in the cone: supported
                 return self._answer(0.0, forces, residual, True, 0.0)
-            upper = max(max(values[6 : 6 + self._n_caps].tolist()), 0.0)
-            lower = self._lower_bound(b, x, tight=False)
+            upper = max(max(checked[6:]), 0.0)
+            lower = self._lower_bound(target, x, tight=False)
             if not self._accepted(upper, lower):
                 lower = self._lower_bound(b, x, tight=True)
             if self._accepted(upper, lower):
@@ -520,8 +536,9 @@ class ForceLimitedProblem:
         scaled = wrenches / self._scale
         return [self._solve_scaled(b) for b in scaled]
 
-    def _lower_bound(self, b: np.ndarray, x: np.ndarray, *, tight: bool) -> float:
-        """``s* >= b . y / sum z`` for the dual point ``(y, z)`` made exactly feasible.
+    def _lower_bound(self, b, x: np.ndarray, *, tight: bool) -> float:
+        """``s* >= b . y / sum z`` for the scaled wrench ``b`` (6 numbers) and the dual point
+        ``x = (y, z)`` made exactly feasible.
 
         The loose repair (``tight=False``) raises every kept contact cap's multiplier by the
         largest row violation over that cap's coefficient, which covers every row; the tight
@@ -529,15 +546,15 @@ class ForceLimitedProblem:
         the solver's problem). With the unclipped ``z`` the violations can only be larger
         (cover >= 0): both are conservative.
         """
-        y = x[:6]
-        gain = float(b @ y)
+        dual = x.tolist()
+        gain = sum(map(operator.mul, b, dual[:6]))
         if not gain > 0.0:  # (NaN included)
             return 0.0
         deficit = self._edge_rows @ x
         if not tight:
             if self._repair_weight is None:
                 return 0.0
-            total = sum(v for v in x[6:].tolist() if v > 0.0)
+            total = sum(v for v in dual[6:] if v > 0.0)
             worst = float(np.maximum.reduce(deficit))
             if worst > 0.0:
                 total += worst * self._repair_weight
@@ -547,7 +564,7 @@ class ForceLimitedProblem:
         if not np.isfinite(deficit).all():
             return 0.0
         z = x[6:].clip(min=0.0)
-        slack = 1e-12 * (1.0 + float(np.abs(y).max()))
+        slack = 1e-12 * (1.0 + max(map(abs, dual[:6])))
         short = deficit > slack
         if short.any():
             columns = self._repair[short]

@@ -90,10 +90,12 @@ def vector(
         raise error.for_field(name, value, f"an array of shape ({size},)") from failure
     if array.shape != (size,):
         raise error.for_field(name, value, f"an array of shape ({size},)")
-    # One comparison rejects NaN, infinities and overflow-prone magnitudes alike.
-    if not np.all(np.abs(array) <= bound):
-        if not np.all(np.isfinite(array)):
-            raise error.for_field(name, array.tolist(), "finite numbers")
+    # One comparison rejects NaN, infinities and overflow-prone magnitudes alike (in float
+    # arithmetic: for a few entries, numpy's calls would cost more than the comparisons).
+    entries = array.tolist()
+    if not all(-bound <= entry <= bound for entry in entries):
+        if not all(map(math.isfinite, entries)):
+            raise error.for_field(name, entries, "finite numbers")
         limit = f"{bound:g} {unit}".rstrip()
         raise error.for_field(name, array.tolist(), f"numbers within +-{limit}")
     array.setflags(write=False)

@@ -6,6 +6,7 @@ reported bound must not exceed it. The upper bound, the forces and their residua
 recomputed here from the contacts alone.
 """
 
+import math
 import threading
 from fractions import Fraction
 
@@ -16,13 +17,15 @@ from scipy.optimize import nnls
 import stability.lp as lp_module
 from stability import (
     STANDARD_GRAVITY,
+    Contact,
     ContactSet,
     ForceLimitedProblem,
     disturbance_wrench,
 )
 from stability.examples import ladder_stance
 from stability.pyramid import edge_circle, edge_directions, scaled_frames, tangent_basis
-from tests.stances import balanced_stance, random_com
+from tests.force_lp import least_scale, pyramid_edges
+from tests.stances import balanced_stance, random_com, random_stance
 
 MASS = 48.0
 LOAD = MASS * STANDARD_GRAVITY
@@ -212,3 +215,79 @@ def test_scaled_frames_follow_the_pyramid_convention(count):
     for edges in (3, 4, 8):
         assert np.abs(edge_circle(edges) @ frames - edge_directions(normals, mu, edges)).max() \
             <= 1e-15
+
+
+def _mixed_stances():
+    """Seeded stances with every kind of row: effector caps, a frictionless contact and a
+    cap beyond ``UNBOUNDED_CAP`` loads (left out of the solver's problem)."""
+    rng = np.random.default_rng(31)
+    stances = []
+    for index in range(12):
+        contacts = random_stance(rng, int(rng.integers(3, 8)), n_effectors=2)
+        if index % 3 == 1:  # a frictionless contact: one edge, its normal
+            c = contacts[0]
+            contacts[0] = Contact(c.position, c.normal, 0.0, c.max_force, c.effector)
+        if index % 3 == 2:  # a cap the solver leaves out
+            c = contacts[-1]
+            contacts[-1] = Contact(c.position, c.normal, c.mu, 1e9 * LOAD, c.effector)
+        limits = {"effector_0": float(rng.uniform(200.0, 600.0))} if index % 2 else {}
+        stances.append((contacts, limits, random_com(rng)))
+    return stances
+
+
+@pytest.mark.parametrize("capped", [True, False])
+def test_check_and_dual_rows_match_an_independent_construction(capped):
+    """The rows every answer is checked with (Newton-Euler, cap shares, forces) and the
+    dual's rows, against the pyramid edges built here with numpy's cross product."""
+    rng = np.random.default_rng(32)
+    for contacts, limits, _ in _mixed_stances():
+        contact_set = ContactSet.build(contacts, limits)
+        problem = ForceLimitedProblem(contact_set, capped=capped, load=LOAD)
+        length = float(problem.wrench_scale[3] / LOAD)
+        edges = [pyramid_edges(c.normal, c.mu)[: 1 if c.mu == 0.0 else 4] for c in contacts]
+        owner = np.concatenate([np.full(len(e), i) for i, e in enumerate(edges)])
+        u = rng.uniform(0.0, 1.0, len(owner))
+        forces = np.array([LOAD * (u[owner == i] @ e) for i, e in enumerate(edges)])
+        wrench = sum(np.r_[f, np.cross(c.position - contact_set.reference, f) / length]
+                     for c, f in zip(contacts, forces, strict=True)) / LOAD
+        normal_sums = np.array([u[owner == i].sum() for i in range(len(contacts))])
+        shares = normal_sums * LOAD / contact_set.max_force
+        effector_shares = [normal_sums[contact_set.members(name)].sum() * LOAD / cap
+                           for name, cap in limits.items()]
+        values = problem._checks @ u
+        n_caps = len(contacts) + len(limits)
+        assert np.abs(values[:6] - wrench).max() <= 1e-12
+        np.testing.assert_allclose(values[6 : 6 + n_caps], np.r_[shares, effector_shares],
+                                   rtol=1e-12)
+        np.testing.assert_allclose(problem.edge_forces(u), forces, rtol=1e-12, atol=1e-9)
+        # Dual rows: G_k . y - sum_caps coef z_cap, one z per kept cap, then the budget.
+        y = rng.normal(size=6)
+        z = rng.uniform(0.0, 1.0, problem._dual_A.shape[1] - 6)
+        coef = LOAD / contact_set.max_force if capped else np.ones(len(contacts))
+        kept = [i for i in range(len(contacts)) if coef[i] >= 1.0 / lp_module.UNBOUNDED_CAP]
+        cover = np.zeros((len(owner), len(z)))
+        for column, i in enumerate(kept):
+            cover[owner == i, column] = coef[i]
+        if capped:
+            for column, (name, cap) in enumerate(limits.items(), start=len(kept)):
+                cover[np.isin(owner, contact_set.members(name)), column] = LOAD / cap
+        rows = problem._columns @ y - cover @ z
+        assert np.abs(problem._dual_A[: len(owner)] @ np.r_[y, z] - rows).max() <= 1e-12
+        np.testing.assert_array_equal(problem._dual_A[len(owner)], np.r_[np.zeros(6),
+                                                                          np.ones(len(z))])
+
+
+def test_ratios_of_mixed_stances_match_an_independent_lp():
+    """Every kind of row solved: the strength ratio agrees with an LP written from the
+    README's definitions (HiGHS), and the one-shot path agrees with the prepared one."""
+    for contacts, limits, com in _mixed_stances():
+        expected = least_scale(contacts, limits, com, MASS, (0.0, 0.0, -STANDARD_GRAVITY))
+        contact_set = ContactSet.build(contacts, limits)
+        wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
+        prepared = ForceLimitedProblem(contact_set, load=LOAD).solve(wrench)
+        once = lp_module.solve_once(contact_set, wrench, load=LOAD)
+        assert _same(prepared, once)
+        if math.isinf(expected):
+            assert math.isinf(prepared.strength_ratio)
+        else:
+            assert prepared.strength_ratio == pytest.approx(expected, rel=1e-5)
