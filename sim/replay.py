@@ -521,18 +521,12 @@ class _Runner:
 
     def _load(self, knot: tuple[int, int]) -> dict[str, np.ndarray]:
         """Per limb: the wrench (force [N], moment about the world origin [N m]) the plan's
-        contacts of waypoint ``knot`` carry at the plan's CoM in the least-norm distribution
-        (:func:`stability.distribution.distribute_forces`) with every mu scaled by the
-        waypoint's friction need (:func:`stability.least_friction_scale`), so that no contact
-        is asked for a larger share of its friction than the stance needs (cached)."""
+        contacts of waypoint ``knot`` should carry at the plan's CoM, shared as
+        ``ReplaySettings.load_sharing`` says (:func:`sim.contact_loads.limb_loads`;
+        cached)."""
         if knot not in self._loads:
-            from dataclasses import replace
-
-            from scenes import GRAVITY
+            from sim.contact_loads import limb_loads
             from sim.limits import scale_limits
-            from stability import SolverError, least_friction_scale
-            from stability.distribution import distribute_forces
-            from stability.wrench import cross
 
             segment = self.plan.segments[knot[0]]
             waypoint = segment.waypoints[knot[1]]
@@ -540,41 +534,19 @@ class _Runner:
             if waypoint.contacts:
                 contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
                                                 finger=self.grip)
-                gravity = (0.0, 0.0, -GRAVITY)
-                # the distribution that needs the least friction: at the least friction
-                # scale every contact's use is at most that share of its mu
-                least = least_friction_scale(contacts, waypoint.com, self.plan.mass,
-                                             effector_limits=limits, gravity=gravity,
-                                             allow_unused_limits=True)
-                attempts = [contacts]
-                if math.isfinite(least):
-                    attempts.insert(0, [replace(c, mu=c.mu * max(least, 1e-3))
-                                        for c in contacts])
-                found = None
-                for attempt in attempts:  # at the friction need, else at the full friction
-                    try:
-                        found = distribute_forces(attempt, waypoint.com, self.plan.mass,
-                                                  effector_limits=limits, gravity=gravity,
-                                                  allow_unused_limits=True)
-                    except SolverError as error:
-                        logger.info("force control: segment %d waypoint %d: %s", *knot, error)
-                        continue
-                    if found is not None:
-                        break
-                if found is None:
+                try:
+                    loads = limb_loads(contacts, waypoint.com, self.plan.mass, limits,
+                                       self.limb_of_effector,
+                                       sharing=self.settings.load_sharing)
+                except KeyError as error:
+                    raise ReplayInputError.for_field(
+                        f"segments[{knot[0]}].waypoints[{knot[1]}].contacts.effector",
+                        error.args[0],
+                        f"an effector of a limb ({', '.join(self.limb_of_effector)})",
+                    ) from None
+                if not loads:
                     logger.info("force control: no force distribution holds segment %d "
                                 "waypoint %d; commanding gravity compensation only", *knot)
-                else:
-                    for contact, force in zip(found.contacts, found.forces, strict=True):
-                        limb = self.limb_of_effector.get(contact.effector)
-                        if limb is None:
-                            raise ReplayInputError.for_field(
-                                f"segments[{knot[0]}].waypoints[{knot[1]}].contacts.effector",
-                                contact.effector,
-                                f"an effector of a limb ({', '.join(self.limb_of_effector)})")
-                        wrench = loads.setdefault(limb, np.zeros(6))
-                        wrench[:3] += force
-                        wrench[3:] += cross(contact.position, force)
             self._loads[knot] = loads
         return self._loads[knot]
 
@@ -669,6 +641,7 @@ class _Runner:
         import pinocchio as pin
 
         pin.framesForwardKinematics(scene.model, self.data, q_plan[self.to_scene])
+        plan_com = pin.centerOfMass(scene.model, self.data, q_plan[self.to_scene], False).copy()
         pad_errors = {}
         for limb in phase.support:
             planned = self.data.oMf[self.pad_ids[limb]].translation
@@ -681,7 +654,7 @@ class _Runner:
             strength_ratio=ratio,
             touching={limb: tuple(sorted(v)) for limb, v in touching.items()},
             body_contacts=tuple(sorted(body)), pad_errors=pad_errors, forces=forces,
-            friction_use=friction_use,
+            friction_use=friction_use, com=sim.center_of_mass(), plan_com=plan_com,
         )
 
     def _forces(self) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.contact_loads import LOAD_SHARINGS
 from sim.errors import SimError, SimInputError
 from sim.settings import SimSettings
 from stability.errors import InputError
@@ -85,6 +86,11 @@ class ReplaySettings:
             0.5 mm; with 100 no joint of the humanoid qualifies, and the replay is position
             control).
         control_damping: Force control only: damping ratio of the joint PD [-].
+        load_sharing: Force control only: how the commanded contact loads are shared
+            between the supports (:mod:`sim.contact_loads`): "widest_floor" (default), the
+            largest normal-force margin in newtons on every palm and sole; "least_friction",
+            no contact above the stance's friction need (measured on the default climb:
+            in a left-hand swing it left a foot 2 N from sliding, and the foot slid).
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -105,6 +111,7 @@ class ReplaySettings:
     control_saturation: float = 0.05
     control_bandwidth: float = 300.0
     control_damping: float = 1.0
+    load_sharing: str = "widest_floor"
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -133,6 +140,9 @@ class ReplaySettings:
         ):
             raise ReplayInputError.for_field("ReplaySettings.grasp_gap", self.grasp_gap,
                                              "None or a gap in [0, 0.02] [m]")
+        if self.load_sharing not in LOAD_SHARINGS:
+            raise ReplayInputError.for_field("ReplaySettings.load_sharing", self.load_sharing,
+                                             f"one of {', '.join(LOAD_SHARINGS)}")
         if not isinstance(self.guarded_place, bool):
             raise ReplayInputError.for_field("ReplaySettings.guarded_place",
                                              self.guarded_place, "true or false")
@@ -291,6 +301,8 @@ class ReplaySample:
         friction_use: Limb -> |summed friction| / (mu summed normal force) of its contact
             points, for a limb pressing with at least ``ReplaySettings.loaded_limb`` of the
             weight [-] (1: the limb slides).
+        com: The simulated whole-body CoM, shape (3,) [m] (None: not recorded).
+        plan_com: The plan's CoM at :attr:`plan_time`, shape (3,) [m] (None: not recorded).
     """
 
     time: float
@@ -306,6 +318,8 @@ class ReplaySample:
     pad_errors: Mapping[str, float]
     forces: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     friction_use: Mapping[str, float] = field(default_factory=dict)
+    com: np.ndarray | None = None
+    plan_com: np.ndarray | None = None
 
     @property
     def joint_error(self) -> float:
@@ -324,6 +338,8 @@ class ReplaySample:
             "pad_errors": dict(self.pad_errors),
             "forces": {limb: list(f) for limb, f in self.forces.items()},
             "friction_use": dict(self.friction_use),
+            "com": None if self.com is None else self.com.tolist(),
+            "plan_com": None if self.plan_com is None else self.plan_com.tolist(),
         }
 
 

@@ -80,6 +80,7 @@ def distribute_forces(
     external_wrench=None,
     edges: int = 4,
     allow_unused_limits: bool = False,
+    floors: Mapping[str, float] | None = None,
 ) -> ForceDistribution | None:
     """The least-edge-norm contact forces that balance gravity (and ``external_wrench``).
 
@@ -93,10 +94,14 @@ def distribute_forces(
         external_wrench: External (force [N], moment about the CoM [N m]), shape (6,).
         edges: Sides of each friction pyramid.
         allow_unused_limits: As :func:`stability.evaluate`.
+        floors: Effector -> the least weight of every pyramid edge of its contacts [N]: each
+            such contact's force minus ``edges x floor`` newtons along its normal is still
+            inside its pyramid, so it holds even if its normal force dropped by that much
+            (:func:`widest_floor` finds the largest a stance allows).
 
     Returns:
-        The distribution, or None when no distribution within the pyramids and caps holds
-        the stance (``lp``'s strength ratio above 1).
+        The distribution, or None when no distribution within the pyramids, caps and floors
+        holds the stance (without floors: ``lp``'s strength ratio above 1).
 
     Raises:
         StabilityInputError: an input is invalid (the message names it).
@@ -113,32 +118,15 @@ def distribute_forces(
         raise StabilityInputError.for_field("gravity", gravity,
                                             "a disturbance with a force (a gravity > 0)")
     n, r = len(contact_set), contact_set.edges
-    directions = edge_directions(contact_set.normals, contact_set.mu, r)  # (n, r, 3)
-    wrenches = edge_wrenches(contact_set.positions, directions, reference)  # (n, r, 6)
-    # unknowns: edge weights over the load (so the solver's tolerances are relative)
-    balance = wrenches.reshape(n * r, 6).T
-    rows = [balance]
-    upper = [-w_d / load]
-    lower = [-w_d / load]
-    caps = contact_set.max_force / load
-    finite = np.flatnonzero(caps < INF)
-    if len(finite):
-        cap_rows = np.zeros((len(finite), n * r))
-        for k, i in enumerate(finite):
-            cap_rows[k, i * r:(i + 1) * r] = 1.0
-        rows.append(cap_rows)
-        upper.append(caps[finite])
-        lower.append(np.full(len(finite), -INF))
-    for name, cap in contact_set.effector_limits.items():
-        row = np.zeros((1, n * r))
+    problem = _Problem.build(contact_set, w_d, load)
+    directions, wrenches, balance = problem.directions, problem.wrenches, problem.balance
+    A = np.vstack([balance, problem.cap_rows])
+    least = np.zeros(n * r)
+    for name, floor in _floors(contact_set, floors).items():
         for i in contact_set.members(name):
-            row[0, i * r:(i + 1) * r] = 1.0
-        rows.append(row)
-        upper.append([min(cap / load, INF)])
-        lower.append([-INF])
-    A = np.vstack(rows)
-    bupper = np.concatenate([np.full(n * r, INF), *map(np.asarray, upper)])
-    blower = np.concatenate([np.zeros(n * r), *map(np.asarray, lower)])
+            least[i * r:(i + 1) * r] = floor / load
+    bupper = np.concatenate([np.full(n * r, INF), -w_d / load, problem.cap_upper])
+    blower = np.concatenate([least, -w_d / load, np.full(len(problem.cap_upper), -INF)])
     sense = np.zeros(n * r + len(A), dtype=np.int32)
     sense[n * r:n * r + 6] = EQUALITY
     try:
@@ -150,7 +138,7 @@ def distribute_forces(
         return None
     if flag not in _SOLVED:
         raise SolverError(f"daqp could not distribute the contact forces (exit flag {flag})")
-    weights = np.maximum(np.asarray(x), 0.0).reshape(n, r) * load
+    weights = np.maximum(np.asarray(x), least).reshape(n, r) * load
     forces = np.einsum("nr,nrk->nk", weights, directions)
     total = np.einsum("nr,nrk->k", weights, wrenches)
     residual = float(np.abs(total + w_d).max())
@@ -165,6 +153,141 @@ def distribute_forces(
     use.setflags(write=False)
     return ForceDistribution(contacts=contact_set.contacts, forces=forces,
                              friction_use=use, residual=residual)
+
+
+def widest_floor(
+    contacts: Sequence[Contact],
+    com,
+    mass: float,
+    effectors: Sequence[str],
+    *,
+    effector_limits: Mapping[str, float] | None = None,
+    gravity=DEFAULT_GRAVITY,
+    external_wrench=None,
+    edges: int = 4,
+    allow_unused_limits: bool = False,
+) -> float | None:
+    """The largest edge floor [N] that every contact of ``effectors`` can keep while the
+    stance holds: the largest ``t`` for which :func:`distribute_forces` with
+    ``floors={e: t for e in effectors}`` finds a distribution (an exact LP, HiGHS).
+
+    A floor ``t`` means each of those contacts would still hold if its normal force dropped by
+    ``edges x t`` newtons: it is a margin in newtons, where a friction share is relative to
+    the load a contact happens to carry (a lightly loaded foot at 0.9 of its friction slides
+    under a few newtons of disturbance).
+
+    Args:
+        contacts, com, mass, effector_limits, gravity, external_wrench, edges,
+            allow_unused_limits: As :func:`distribute_forces`.
+        effectors: The effectors whose contacts keep the floor (each must have contacts).
+
+    Returns:
+        The floor [N] (0 when the stance holds only with some of those edges unloaded), or
+        None when the stance does not hold at all.
+
+    Raises:
+        StabilityInputError: an input is invalid (the message names it).
+        SolverError: HiGHS could not decide the LP.
+    """
+    from stability.backend import LinearProgram, solve_highs
+
+    contact_set = ContactSet.build(contacts, effector_limits, edges,
+                                   allow_unused_limits=allow_unused_limits)
+    mass = robot_mass("mass", mass)
+    floored = _floor_members(contact_set, effectors)
+    w_d = disturbance_wrench(com, mass, reference=contact_set.reference, gravity=gravity,
+                             external_wrench=external_wrench)
+    load = float(np.linalg.norm(w_d[:3]))
+    if not load > 0.0:
+        raise StabilityInputError.for_field("gravity", gravity,
+                                            "a disturbance with a force (a gravity > 0)")
+    n, r = len(contact_set), contact_set.edges
+    problem = _Problem.build(contact_set, w_d, load)
+    # unknowns: the edge weights over the load, then the floor t over the load; maximise t
+    size = n * r + 1
+    A_eq = np.hstack([problem.balance, np.zeros((6, 1))])
+    floor_rows = np.zeros((len(floored) * r, size))
+    for k, edge in enumerate(i * r + j for i in floored for j in range(r)):
+        floor_rows[k, edge] = -1.0
+        floor_rows[k, -1] = 1.0  # t - w_edge <= 0
+    A_ub = np.vstack([np.hstack([problem.cap_rows, np.zeros((len(problem.cap_rows), 1))]),
+                      floor_rows])
+    b_ub = np.concatenate([problem.cap_upper, np.zeros(len(floor_rows))])
+    program = LinearProgram(A_eq=A_eq, b_eq=-w_d / load, A_ub=A_ub, b_ub=b_ub,
+                            lower=np.zeros(size), upper=np.full(size, np.inf))
+    cost = np.zeros(size)
+    cost[-1] = -1.0
+    solution = solve_highs(cost, program, "widest edge floor")
+    if solution.infeasible:
+        return None
+    return float(solution.x[-1]) * load
+
+
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """The rows shared by :func:`distribute_forces` and :func:`widest_floor`, over the edge
+    weights divided by the load (so the solvers' tolerances are relative to it)."""
+
+    directions: np.ndarray  # (n, r, 3) edge directions, normal component 1
+    wrenches: np.ndarray  # (n, r, 6) their wrenches about the contact set's reference
+    balance: np.ndarray  # (6, n r): sum of edge wrenches = -w_d / load
+    cap_rows: np.ndarray  # (k, n r): contact and effector normal-force sums
+    cap_upper: np.ndarray  # (k,): their caps over the load
+
+    @staticmethod
+    def build(contact_set: ContactSet, w_d: np.ndarray, load: float) -> _Problem:
+        n, r = len(contact_set), contact_set.edges
+        directions = edge_directions(contact_set.normals, contact_set.mu, r)
+        wrenches = edge_wrenches(contact_set.positions, directions, contact_set.reference)
+        rows, upper = [], []
+        caps = contact_set.max_force / load
+        for i in np.flatnonzero(caps < INF):
+            row = np.zeros(n * r)
+            row[i * r:(i + 1) * r] = 1.0
+            rows.append(row)
+            upper.append(caps[i])
+        for name, cap in contact_set.effector_limits.items():
+            row = np.zeros(n * r)
+            for i in contact_set.members(name):
+                row[i * r:(i + 1) * r] = 1.0
+            rows.append(row)
+            upper.append(min(cap / load, INF))
+        return _Problem(directions=directions, wrenches=wrenches,
+                        balance=wrenches.reshape(n * r, 6).T,
+                        cap_rows=np.array(rows).reshape(len(rows), n * r),
+                        cap_upper=np.array(upper, dtype=float))
+
+
+def _floor_members(contact_set: ContactSet, effectors) -> list[int]:
+    """Indices of the contacts of ``effectors``, each of which must have contacts."""
+    if isinstance(effectors, str) or not all(isinstance(e, str) for e in effectors):
+        raise StabilityInputError.for_field("effectors", effectors, "a list of effector names")
+    members: list[int] = []
+    for name in effectors:
+        found = list(contact_set.members(name)) if name in contact_set.effectors else []
+        if not found:
+            raise StabilityInputError.for_field(
+                "effectors", name, "an effector of the contacts "
+                f"({', '.join(sorted({c.effector for c in contact_set.contacts}))})")
+        members.extend(found)
+    return members
+
+
+def _floors(contact_set: ContactSet, floors) -> dict[str, float]:
+    """``floors`` checked: names of the contacts' effectors, finite values >= 0 [N]."""
+    if floors is None:
+        return {}
+    if not isinstance(floors, Mapping):
+        raise StabilityInputError.for_field("floors", floors, "a mapping effector -> newtons")
+    _floor_members(contact_set, list(floors))
+    checked = {}
+    for name, value in floors.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                np.isfinite(value) and value >= 0.0):
+            raise StabilityInputError.for_field(f"floors[{name!r}]", value,
+                                                "a finite number >= 0 [N]")
+        checked[name] = float(value)
+    return checked
 
 
 def _over_caps(contact_set: ContactSet, weights: np.ndarray) -> bool:

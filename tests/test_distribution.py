@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize
+from scipy.optimize import linprog, minimize
 
 from stability import Contact, StabilityInputError, evaluate
-from stability.distribution import distribute_forces
+from stability.distribution import distribute_forces, widest_floor
 from stability.examples import G, ladder_stance
 from stability.pyramid import face_normals
 
@@ -133,3 +133,101 @@ def test_one_flat_foot_under_its_com_carries_the_weight_without_friction():
     np.testing.assert_allclose(found.forces[:, 2], MASS * G / 4, rtol=1e-6)
     np.testing.assert_allclose(found.forces[:, :2], 0.0, atol=1e-6 * MASS * G)
     np.testing.assert_allclose(found.friction_use, 0.0, atol=1e-6)
+
+
+FLOORED = ("left_hand", "right_hand", "left_foot", "right_foot")
+
+
+def _widest_floor_by_faces(contacts, com, mass, limits, floored, edges=4):
+    """The widest floor written another way: forces f_i as unknowns (not edge weights), a
+    floored contact's force less ``edges t`` newtons along its normal inside its pyramid by
+    the face inequalities, maximise t (scipy's HiGHS on a separate formulation)."""
+    n = len(contacts)
+    size = 3 * n + 1
+    weight = mass * np.array([0.0, 0.0, -G])
+    A_eq = np.zeros((6, size))
+    for i, c in enumerate(contacts):
+        A_eq[:3, 3 * i:3 * i + 3] = np.eye(3)
+        x, y, z = c.position
+        A_eq[3:, 3 * i:3 * i + 3] = [[0, -z, y], [z, 0, -x], [-y, x, 0]]  # p x f
+    b_eq = -np.concatenate([weight, np.cross(com, weight)])
+    rows, upper = [], []
+    for i, c in enumerate(contacts):
+        faces = face_normals(c.normal[None], np.array([c.mu]), edges)[0]  # inward: a.f >= 0
+        for a in faces:
+            row = np.zeros(size)
+            row[3 * i:3 * i + 3] = -a
+            if c.effector in floored:  # a . (f - edges t n) >= 0
+                row[-1] = edges * (a @ c.normal)
+            rows.append(row)
+            upper.append(0.0)
+    for name, cap in limits.items():
+        row = np.zeros(size)
+        for i, c in enumerate(contacts):
+            if c.effector == name:
+                row[3 * i:3 * i + 3] = c.normal
+        rows.append(row)
+        upper.append(cap)
+    cost = np.zeros(size)
+    cost[-1] = -1.0
+    bounds = [(None, None)] * (3 * n) + [(0, None)]
+    result = linprog(cost, A_ub=np.array(rows), b_ub=upper, A_eq=A_eq, b_eq=b_eq,
+                     bounds=bounds, method="highs")
+    return None if result.status == 2 else result.x[-1]
+
+
+@pytest.mark.parametrize("com", [(-0.2, 0.0, 0.6), (-0.1, 0.05, 0.7), (-0.3, -0.03, 0.5)])
+@pytest.mark.parametrize("floored", [FLOORED, ("left_foot", "right_foot")])
+def test_the_widest_floor_matches_a_face_formulation(com, floored):
+    contacts = ladder_stance(2, hand_limit=300.0)
+    limits = {"left_hand": 300.0, "right_hand": 300.0}
+    floor = widest_floor(contacts, com, MASS, floored, effector_limits=limits)
+    reference = _widest_floor_by_faces(contacts, com, MASS, limits, floored)
+    assert floor == pytest.approx(reference, abs=1e-6 * MASS * G)
+    assert floor > 0.0
+
+
+def test_a_distribution_keeps_its_floors():
+    contacts = ladder_stance(2, hand_limit=300.0)
+    com = np.array([-0.2, 0.0, 0.6])
+    floor = widest_floor(contacts, com, MASS, FLOORED)
+    kept = 0.999 * floor
+    found = distribute_forces(contacts, com, MASS, floors=dict.fromkeys(FLOORED, kept))
+    assert found is not None
+    assert _balance_error(contacts, found.forces, com, MASS) < 1e-6 * MASS * G
+    for contact, force in zip(contacts, found.forces, strict=True):
+        faces = face_normals(contact.normal[None], np.array([contact.mu]))[0]
+        # less 4 x floor newtons along its normal, the force is still in its pyramid
+        assert (faces @ (force - 4 * kept * contact.normal) >= -1e-6 * MASS * G).all()
+    # a floor wider than the widest leaves no distribution
+    assert distribute_forces(contacts, com, MASS,
+                             floors=dict.fromkeys(FLOORED, 1.01 * floor)) is None
+    # the floored least-norm answer has a larger smallest margin than the unfloored one
+    plain = distribute_forces(contacts, com, MASS)
+
+    def margin(distribution):  # the least newtons any contact could lose along its normal
+        result = np.inf
+        for contact, force in zip(contacts, distribution.forces, strict=True):
+            faces = face_normals(contact.normal[None], np.array([contact.mu]))[0]
+            result = min(result, min((faces @ force) / (faces @ contact.normal)))
+        return result
+
+    assert margin(found) > margin(plain) + 1.0
+
+
+def test_a_stance_that_cannot_hold_has_no_floor():
+    contacts = ladder_stance(1, hand_limit=150.0)
+    assert widest_floor(contacts, [-1.5, 0.0, 0.6], MASS, FLOORED) is None
+
+
+def test_bad_floors_are_named():
+    contacts = ladder_stance(1)
+    com = [-0.1, 0.0, 0.6]
+    with pytest.raises(StabilityInputError, match="left_fot"):
+        widest_floor(contacts, com, MASS, ["left_fot"])
+    with pytest.raises(StabilityInputError, match="effectors"):
+        widest_floor(contacts, com, MASS, "left_foot")
+    with pytest.raises(StabilityInputError, match="left_fot"):
+        distribute_forces(contacts, com, MASS, floors={"left_fot": 1.0})
+    with pytest.raises(StabilityInputError, match="floors"):
+        distribute_forces(contacts, com, MASS, floors={"left_foot": -1.0})

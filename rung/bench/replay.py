@@ -10,10 +10,10 @@
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
    to both feet on rung 4 with ``planner.ClimbPlanner``, each move at 0.8 and then 0.9 of the
    friction where it can be (:data:`RESERVE`, as ``make demo`` plans), and replayed at the
-   robot file's finger
-   torque, whole, and then move by move (each move alone from its own start, so the moves
-   after a failure are measured too), under each of the replay's controls (force control,
-   the default, and stiff position servos as the baseline). Every move that fails in physics
+   robot file's finger torque, whole, under each of :data:`CONFIGURATIONS` (force control,
+   the default; force control with the least-friction load sharing; stiff position servos,
+   the baseline), and then move by move (each move alone from its own start, so the moves
+   after a failure are measured too) under :data:`CONTROLS`. Every move that fails in physics
    is listed with its predicted strength ratio (the plan's, and recomputed from the plan's
    contacts), its friction need and the measured ratio, so the gap between plan and physics
    is measured. At most :data:`MAX_VARIANTS` variants.
@@ -39,7 +39,15 @@ NEED_BINS = (0.5, 0.8, 1.0)
 #: The planned climbs' friction reserve (``MoveOptions.friction_reserve``): shares of mu
 #: each move is planned at first, as ``make demo`` plans.
 RESERVE = (0.8, 0.9)
-#: The replay's controls compared: the default first, then the baseline.
+#: The replay configurations compared on whole climbs: the default first, then force control
+#: with the previous load sharing, then stiff position servos (the baseline).
+CONFIGURATIONS = {
+    "force": {"control": "force"},
+    "force, least friction": {"control": "force", "load_sharing": "least_friction"},
+    "position": {"control": "position"},
+}
+#: The configurations whose real-time factor is measured and whose moves are also replayed
+#: alone (each move alone is a replay of its own: the bench's longest part).
 CONTROLS = ("force", "position")
 #: Ranges of the variants: (override key, low, high) [m].
 RANGES = (
@@ -90,7 +98,7 @@ def run(*, repeats: int) -> None:
 
     console = Console(width=170)
     status = Console(stderr=True)
-    settings_of = {control: ReplaySettings(control=control) for control in CONTROLS}
+    settings_of = {name: ReplaySettings(**options) for name, options in CONFIGURATIONS.items()}
     physics = settings_of[CONTROLS[0]].physics
 
     seed_ompl(1)  # the planned climbs are those rung plan --seed 1 makes
@@ -153,7 +161,7 @@ def run(*, repeats: int) -> None:
         ("variant", "control", *bins), right=tuple(bins),
     )
     planned = 0
-    completed = dict.fromkeys(CONTROLS, 0)
+    completed = dict.fromkeys(CONFIGURATIONS, 0)
     moves_total = dict.fromkeys(CONTROLS, 0)
     moves_done = dict.fromkeys(CONTROLS, 0)
     for index, overrides in enumerate(variants(count)):
@@ -176,7 +184,7 @@ def run(*, repeats: int) -> None:
             continue
         planned += 1
         plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
-        for control in CONTROLS:
+        for control in CONFIGURATIONS:
             settings = settings_of[control]
             status.print(f"replay bench: replaying {label} ({plan.duration:.1f} s of plan, "
                          f"{control} control)")
@@ -191,6 +199,8 @@ def run(*, repeats: int) -> None:
                     _ratio(max(m.predicted_ratio for m in outcome.moves)),
                     _ratio(max(measured) if measured else math.nan),
                     f"{outcome.wall_time:.0f}", outcome.reason[:70])
+            if control not in CONTROLS:
+                continue
             counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, replayed]
             for index_move in range(len(outcome.moves)):
                 status.print(f"replay bench: {label} move {index_move + 1} alone ({control})")
@@ -212,9 +222,10 @@ def run(*, repeats: int) -> None:
     console.print(climbs)
     console.print(failures)
     console.print(margins)
-    for control in CONTROLS:
+    for control in CONFIGURATIONS:
         rate = f"{100 * completed[control] / planned:.0f} %" if planned else "-"
+        alone = (f"; moves replayed alone: {moves_done[control]}/{moves_total[control]} "
+                 "completed" if control in CONTROLS else "")
         console.print(f"{control} control: completion in physics: {completed[control]}/"
                       f"{planned} planned climbs ({rate}); {planned}/{count} variants "
-                      f"planned; moves replayed alone: {moves_done[control]}/"
-                      f"{moves_total[control]} completed", markup=False)
+                      f"planned{alone}", markup=False)

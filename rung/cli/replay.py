@@ -54,6 +54,12 @@ def add_parser(subparsers) -> None:
              "commanding the plan's contact forces (default), or stiff position servos on "
              "every joint (the engine's solver then shares the load)",
     )
+    parser.add_argument(
+        "--load-sharing", choices=("widest_floor", "least_friction"), default="widest_floor",
+        help="force control: how the commanded contact loads are shared between the holds: "
+             "the widest normal-force margin in newtons on every palm and sole (default), or "
+             "no contact above the stance's friction need",
+    )
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -131,7 +137,8 @@ def _replay_with_progress(replay, scene, plan, args, video):
 
         from sim.replay import ReplaySettings
 
-        return replay(scene, plan, settings=ReplaySettings(control=args.control),
+        return replay(scene, plan, settings=ReplaySettings(control=args.control,
+                                                          load_sharing=args.load_sharing),
                       finger_torque=args.finger_torque, gui=args.gui, progress=report,
                       video=video)
 
