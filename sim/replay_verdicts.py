@@ -176,6 +176,7 @@ class ReplaySettings:
             "control_saturation": self.control_saturation,
             "control_bandwidth": self.control_bandwidth,
             "control_damping": self.control_damping,
+            "load_sharing": self.load_sharing,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -183,7 +184,8 @@ class ReplaySettings:
         p = self.physics
         return [
             ("time_step", f"{p.time_step * 1e3:g} ms", "the paper's ODE setup used 1 ms"),
-            ("solver_iterations", f"{p.solver_iterations}", "contact forces converge"),
+            ("solver_iterations", f"{p.solver_iterations}",
+             "per-step budget (contact forces not fully converged: see the README)"),
             ("control_rate", "every step", "servo targets interpolated at every physics step"),
             ("control", self.control,
              "stiff position servos" if self.control == "position"
@@ -225,7 +227,10 @@ class ReplaySettings:
                 "a joint's PD alone reaches its torque limit at this error"),
                ("control_bandwidth", f"{self.control_bandwidth:g} rad/s",
                 "highest PD natural frequency on a joint's own inertia"),
-               ("control_damping", f"{self.control_damping:g}", "joint PD damping ratio")]
+               ("control_damping", f"{self.control_damping:g}", "joint PD damping ratio"),
+               ("load_sharing", self.load_sharing,
+                "widest newton margin on every palm and sole" if
+                self.load_sharing == "widest_floor" else "no contact above the friction need")]
               if self.control == "force" else []),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),

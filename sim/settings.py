@@ -80,7 +80,8 @@ class SimSettings:
         """(name, value with unit, reason) of every setting, for a report's table."""
         return [
             ("time_step", f"{self.time_step * 1e3:g} ms", "the paper's ODE setup used 1 ms"),
-            ("solver_iterations", f"{self.solver_iterations}", "contact forces converge"),
+            ("solver_iterations", f"{self.solver_iterations}",
+             "per-step budget (contact forces not fully converged: see the README)"),
             ("pin_time", f"{self.pin_time:g} s", "servos and fingers settle while pinned"),
             ("hold_time", f"{self.hold_time:g} s", "time held after release before the verdict"),
             ("drift_limit", f"{self.drift_limit * 100:g} cm", "held: base within this"),
