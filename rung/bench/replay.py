@@ -5,6 +5,9 @@
    against the bare physics (its first pose held with ``stepSimulation`` alone for as many
    steps): simulated seconds per wall second, and the share of the replay's own work (servo
    targets, samples, online ``lp``).
+   Beside it, how converged the engine's contact forces are at that budget: in that plan's
+   first stance, held on the servos, one step from the same saved state at several iteration
+   counts against :data:`REFERENCE_ITERATIONS` (:func:`sim.solver_convergence`).
 2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
@@ -49,6 +52,12 @@ CONFIGURATIONS = {
 #: The configurations whose real-time factor is measured and whose moves are also replayed
 #: alone (each move alone is a replay of its own: the bench's longest part).
 CONTROLS = ("force", "position")
+#: Solver iterations compared, and the count taken as converged.
+ITERATIONS = (25, 50, 100, 200)
+REFERENCE_ITERATIONS = 1000
+#: Held steps between two convergence samples, and the samples.
+SAMPLE_STEPS = 200
+SAMPLES = 5
 #: Ranges of the variants: (override key, low, high) [m].
 RANGES = (
     ("ladder.rung_spacing", 0.25, 0.36),
@@ -84,6 +93,25 @@ def _bare_physics_rate(scene, q, steps: int, settings) -> float:
         simulation.step(steps)
         wall = time.perf_counter() - start
     return steps * settings.time_step / wall
+
+
+def _convergence(scene, q, settings) -> dict[int, list[float]]:
+    """Per iteration count, the samples of :func:`sim.solver_convergence.solver_convergence`
+    in the pose ``q`` held on the servos after release."""
+    from sim.physics import Simulation
+    from sim.solver_convergence import solver_convergence
+
+    samples: dict[int, list[float]] = {n: [] for n in ITERATIONS}
+    with Simulation(scene, q, settings=settings) as simulation:
+        simulation.step(int(settings.pin_time / settings.time_step))
+        simulation.release()
+        for _ in range(SAMPLES):
+            simulation.step(SAMPLE_STEPS)
+            found = solver_convergence(simulation, ITERATIONS,
+                                       reference=REFERENCE_ITERATIONS)
+            for count in ITERATIONS:
+                samples[count].append(found[count])
+    return samples
 
 
 def run(*, repeats: int) -> None:
@@ -133,6 +161,19 @@ def run(*, repeats: int) -> None:
                 f"{result.wall_time:.1f}", f"{result.real_time_factor:.2f}", f"{bare:.2f}",
                 f"{100 * own:.0f} %")
     console.print(rtf)
+    status.print("replay bench: solver convergence in the first stance")
+    convergence = table(
+        f"contact forces one step from the same state, against {REFERENCE_ITERATIONS} solver "
+        f"iterations (the first stance held on the servos, {SAMPLES} samples "
+        f"{SAMPLE_STEPS} ms apart): the largest limb's force difference over the weight",
+        ("solver iterations", "median", "largest"), right=("median", "largest"))
+    samples = _convergence(scene, short.segments[0].waypoints[0].q[to_scene], physics)
+    for count in ITERATIONS:
+        add_row(convergence, f"{count}" + (" (the replay's)" if count ==
+                                          physics.solver_iterations else ""),
+                f"{100 * float(np.median(samples[count])):.1f} %",
+                f"{100 * max(samples[count]):.1f} %")
+    console.print(convergence)
 
     count = max(1, min(int(repeats), MAX_VARIANTS))
 
