@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import daqp
 import numpy as np
 
-from stability.backend import EQUALITY, INF
+from stability.backend import EQUALITY, INF, LinearProgram, solve_highs
 from stability.contact import Contact
 from stability.contact_set import ContactSet
 from stability.errors import SolverError, StabilityInputError
@@ -189,11 +189,12 @@ def widest_floor(
         StabilityInputError: an input is invalid (the message names it).
         SolverError: HiGHS could not decide the LP.
     """
-    from stability.backend import LinearProgram, solve_highs
-
     contact_set = ContactSet.build(contacts, effector_limits, edges,
                                    allow_unused_limits=allow_unused_limits)
     mass = robot_mass("mass", mass)
+    if isinstance(effectors, str) or not list(effectors):
+        raise StabilityInputError.for_field("effectors", effectors,
+                                            "a non-empty list of effector names")
     floored = _floor_members(contact_set, effectors)
     w_d = disturbance_wrench(com, mass, reference=contact_set.reference, gravity=gravity,
                              external_wrench=external_wrench)

@@ -227,6 +227,8 @@ def test_bad_floors_are_named():
         widest_floor(contacts, com, MASS, ["left_fot"])
     with pytest.raises(StabilityInputError, match="effectors"):
         widest_floor(contacts, com, MASS, "left_foot")
+    with pytest.raises(StabilityInputError, match="effectors"):
+        widest_floor(contacts, com, MASS, [])
     with pytest.raises(StabilityInputError, match="left_fot"):
         distribute_forces(contacts, com, MASS, floors={"left_fot": 1.0})
     with pytest.raises(StabilityInputError, match="floors"):
