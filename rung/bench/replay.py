@@ -165,7 +165,8 @@ def run(*, repeats: int) -> None:
     convergence = table(
         f"contact forces one step from the same state, against {REFERENCE_ITERATIONS} solver "
         f"iterations (the first stance held on the servos, {SAMPLES} samples "
-        f"{SAMPLE_STEPS} ms apart): the largest limb's force difference over the weight",
+        f"{SAMPLE_STEPS * physics.time_step:g} s apart): the largest limb's force difference "
+        "over the weight",
         ("solver iterations", "median", "largest"), right=("median", "largest"))
     samples = _convergence(scene, short.segments[0].waypoints[0].q[to_scene], physics)
     for count in ITERATIONS:
