@@ -107,16 +107,8 @@ def distribute_forces(
         StabilityInputError: an input is invalid (the message names it).
         SolverError: daqp's answer fails its check.
     """
-    contact_set = ContactSet.build(contacts, effector_limits, edges,
-                                   allow_unused_limits=allow_unused_limits)
-    mass = robot_mass("mass", mass)
-    reference = contact_set.reference
-    w_d = disturbance_wrench(com, mass, reference=reference, gravity=gravity,
-                             external_wrench=external_wrench)
-    load = float(np.linalg.norm(w_d[:3]))
-    if not load > 0.0:
-        raise StabilityInputError.for_field("gravity", gravity,
-                                            "a disturbance with a force (a gravity > 0)")
+    contact_set, w_d, load = _stance(contacts, com, mass, effector_limits, gravity,
+                                     external_wrench, edges, allow_unused_limits)
     n, r = len(contact_set), contact_set.edges
     problem = _Problem.build(contact_set, w_d, load)
     directions, wrenches, balance = problem.directions, problem.wrenches, problem.balance
@@ -189,19 +181,9 @@ def widest_floor(
         StabilityInputError: an input is invalid (the message names it).
         SolverError: HiGHS could not decide the LP.
     """
-    contact_set = ContactSet.build(contacts, effector_limits, edges,
-                                   allow_unused_limits=allow_unused_limits)
-    mass = robot_mass("mass", mass)
-    if isinstance(effectors, str) or not list(effectors):
-        raise StabilityInputError.for_field("effectors", effectors,
-                                            "a non-empty list of effector names")
+    contact_set, w_d, load = _stance(contacts, com, mass, effector_limits, gravity,
+                                     external_wrench, edges, allow_unused_limits)
     floored = _floor_members(contact_set, effectors)
-    w_d = disturbance_wrench(com, mass, reference=contact_set.reference, gravity=gravity,
-                             external_wrench=external_wrench)
-    load = float(np.linalg.norm(w_d[:3]))
-    if not load > 0.0:
-        raise StabilityInputError.for_field("gravity", gravity,
-                                            "a disturbance with a force (a gravity > 0)")
     n, r = len(contact_set), contact_set.edges
     problem = _Problem.build(contact_set, w_d, load)
     # unknowns: the edge weights over the load, then the floor t over the load; maximise t
@@ -259,10 +241,30 @@ class _Problem:
                         cap_upper=np.array(upper, dtype=float))
 
 
+def _stance(contacts, com, mass, effector_limits, gravity, external_wrench, edges,
+            allow_unused_limits) -> tuple[ContactSet, np.ndarray, float]:
+    """The checked contact set, the disturbance wrench about its reference and the load
+    |force of the disturbance| [N] shared by :func:`distribute_forces` and
+    :func:`widest_floor`."""
+    contact_set = ContactSet.build(contacts, effector_limits, edges,
+                                   allow_unused_limits=allow_unused_limits)
+    mass = robot_mass("mass", mass)
+    w_d = disturbance_wrench(com, mass, reference=contact_set.reference, gravity=gravity,
+                             external_wrench=external_wrench)
+    load = float(np.linalg.norm(w_d[:3]))
+    if not load > 0.0:
+        raise StabilityInputError.for_field("gravity", gravity,
+                                            "a disturbance with a force (a gravity > 0)")
+    return contact_set, w_d, load
+
+
 def _floor_members(contact_set: ContactSet, effectors) -> list[int]:
-    """Indices of the contacts of ``effectors``, each of which must have contacts."""
-    if isinstance(effectors, str) or not all(isinstance(e, str) for e in effectors):
-        raise StabilityInputError.for_field("effectors", effectors, "a list of effector names")
+    """Indices of the contacts of ``effectors`` (a non-empty list), each of which must have
+    contacts."""
+    if (isinstance(effectors, str) or not all(isinstance(e, str) for e in effectors)
+            or not list(effectors)):
+        raise StabilityInputError.for_field("effectors", effectors,
+                                            "a non-empty list of effector names")
     members: list[int] = []
     for name in effectors:
         found = list(contact_set.members(name)) if name in contact_set.effectors else []
@@ -276,7 +278,7 @@ def _floor_members(contact_set: ContactSet, effectors) -> list[int]:
 
 def _floors(contact_set: ContactSet, floors) -> dict[str, float]:
     """``floors`` checked: names of the contacts' effectors, finite values >= 0 [N]."""
-    if floors is None:
+    if floors is None or (isinstance(floors, Mapping) and not floors):
         return {}
     if not isinstance(floors, Mapping):
         raise StabilityInputError.for_field("floors", floors, "a mapping effector -> newtons")

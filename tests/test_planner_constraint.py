@@ -31,6 +31,17 @@ def full_residual(kinematics: HoldKinematics, x: np.ndarray) -> np.ndarray:
                                                     strict=True)])
 
 
+def _central_differences(function, x: np.ndarray, step: float = 1e-7) -> np.ndarray:
+    """The Jacobian of ``function`` at ``x`` by central differences, shape (rows, len(x))."""
+    columns = []
+    for i in range(len(x)):
+        plus, minus = x.copy(), x.copy()
+        plus[i] += step
+        minus[i] -= step
+        columns.append((function(plus) - function(minus)) / (2 * step))
+    return np.column_stack(columns)
+
+
 @pytest.fixture(scope="module")
 def pose(caged_scene):
     solution = StanceSolver(caged_scene).solve(caged_scene.parse_stance(FOUR))
@@ -67,14 +78,7 @@ def test_jacobian_matches_finite_differences(kinematics):
         x = x0 + rng.normal(scale=0.05, size=len(x0))
         _, jacobian = kinematics.evaluate(x)
         jacobian = jacobian.copy()
-        numeric = np.zeros_like(jacobian)
-        h = 1e-7
-        for i in range(len(x)):
-            plus, minus = x.copy(), x.copy()
-            plus[i] += h
-            minus[i] -= h
-            numeric[:, i] = (kinematics.residual(plus).copy() - kinematics.residual(minus)) / (
-                2 * h)
+        numeric = _central_differences(lambda y: kinematics.residual(y).copy(), x)
         np.testing.assert_allclose(jacobian, numeric, atol=1e-7)
 
 
@@ -144,14 +148,7 @@ def test_holding_chains_match_the_full_model(kinematics):
         np.testing.assert_allclose(kinematics.residual(x), full_residual(kinematics, x),
                                    atol=1e-12)
         _, jacobian = kinematics.evaluate(x)
-        numeric = np.zeros_like(jacobian)
-        h = 1e-7
-        for i in range(len(x)):
-            plus, minus = x.copy(), x.copy()
-            plus[i] += h
-            minus[i] -= h
-            numeric[:, i] = (full_residual(kinematics, plus)
-                             - full_residual(kinematics, minus)) / (2 * h)
+        numeric = _central_differences(lambda y: full_residual(kinematics, y), x)
         np.testing.assert_allclose(jacobian, numeric, atol=1e-7)
         assert not jacobian[:, free_foot].any()
 
