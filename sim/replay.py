@@ -31,7 +31,9 @@ turns them into ``stability.Contact``s and evaluates them with ``lp`` at the sim
 base, which limbs touch which world objects, and how far every supporting pad is from where
 the plan has it. The first of these failures ends the segment, its move and the replay:
 
-- ``lost_hold``: a supporting limb touched nothing of its hold for ``lost_after``;
+- ``lost_hold``: a supporting limb touched nothing of its hold for ``lost_after`` (except the
+  limb an unload phase releases: once its load is off it may float clear of the rung, and
+  the lift after it is planned on the support without it);
 - ``slipped``: a supporting pad is more than ``slip_distance`` from the plan's;
 - ``fell``: the base is more than ``drift_limit`` from the plan's;
 - ``tracking``: a body joint (or the base's orientation) stayed further than the declared
@@ -700,7 +702,7 @@ class _Runner:
         where = self._where(phase)
         away = {limb: since for limb, since in away_since.items() if limb in phase.support}
         for limb, hold in phase.support.items():
-            if hold in sample.touching.get(limb, ()):
+            if limb == phase.releasing or hold in sample.touching.get(limb, ()):
                 away.pop(limb, None)
                 continue
             since = away.setdefault(limb, t)

@@ -17,7 +17,12 @@ from sim.replay_verdicts import ReplaySettings
 @dataclass(frozen=True)
 class Phase:
     """One stretch of the replay: which segment, what the fingers do, which limbs must
-    hold which object, and the plan times it tracks."""
+    hold which object, and the plan times it tracks.
+
+    ``releasing`` is the limb an ``unload`` phase takes the load off: it is still in
+    ``support`` (its pad must stay where the plan has it), but it may stop touching its hold
+    (the lift that follows is planned, and certified, on the support without it).
+    """
 
     name: str
     segment: int
@@ -25,6 +30,7 @@ class Phase:
     end: float
     support: Mapping[str, str]
     hands: Mapping[str, str]  # hand -> "hold", "open" or "plan"
+    releasing: str | None = None
 
 
 def hold_name(scene, hold) -> str:
@@ -126,8 +132,9 @@ class Timeline:
                     both |= support_of(scene, previous.whitelist)
                 if limb is not None and segment.kind == "lift":
                     both |= support_of(scene, segment.whitelist)
-                name = "unload" if limb is not None and segment.kind == "lift" else "load"
-                phases.append(Phase(name, index, begin, clock, both, dict(state)))
+                unloading = limb is not None and segment.kind == "lift"
+                phases.append(Phase("unload" if unloading else "load", index, begin, clock,
+                                    both, dict(state), limb if unloading else None))
             if limb in hands and state[limb] == "hold":
                 begin = clock
                 hold(segment.waypoints[0].q, segment.waypoints[0].t, settings.finger_time,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -22,12 +23,14 @@ from sim.limits import scale_limits
 from sim.replay import (
     ReplayInputError,
     ReplaySettings,
+    _Runner,
     check_plan_scene,
     move_plan,
     predicted_ratios,
     replay,
 )
-from sim.replay_timeline import Timeline
+from sim.replay_timeline import Phase, Timeline
+from sim.replay_verdicts import ReplaySample
 from stability import Contact, evaluate
 
 FEET = PlanStance({"left_foot": PlanHold(), "right_foot": PlanHold()})
@@ -230,6 +233,8 @@ def test_force_control_moves_the_load_between_supports_in_a_pause(caged_scene):
     assert unload.end - unload.start == pytest.approx(0.4)
     assert unload.support == {"left_hand": "rung_5", "right_hand": "rung_4",
                               "left_foot": "ground", "right_foot": "ground"}
+    assert unload.releasing == plan.segments[3].moving_limb == "right_foot"
+    assert all(p.releasing is None for p in timeline.phases if p.name != "unload")
     place_end = (2, len(plan.segments[2].waypoints) - 1)
     first, second, weight = timeline.knot_weights(unload.start + 0.1)
     assert (first, second) == (place_end, (3, 0)) and weight == pytest.approx(0.25)
@@ -239,6 +244,43 @@ def test_force_control_moves_the_load_between_supports_in_a_pause(caged_scene):
     assert first[0] == second[0] == 1 and 0.0 <= weight <= 1.0
     with pytest.raises(ReplayInputError, match="control"):
         ReplaySettings(control="torque")
+
+
+def _verdict(phase: Phase, touching: dict, away_since: dict, pad_errors: dict | None = None):
+    """The replay's verdict rule (``_Runner._check``) on one synthetic sample at 1 s, every
+    joint on the plan and every pad on its planned place unless ``pad_errors`` says [m]."""
+    runner = SimpleNamespace(settings=ReplaySettings(), joints=("j",),
+                             _move_of_segment=lambda: {}, _where=lambda phase: "here")
+    errors = {**dict.fromkeys(phase.support, 0.0), **(pad_errors or {})}
+    sample = ReplaySample(time=1.0, plan_time=1.0, segment=phase.segment, phase=phase.name,
+                          base_error=0.0, base_angle_error=0.0, joint_errors=np.zeros(1),
+                          strength_ratio=0.5, touching=touching, body_contacts=(),
+                          pad_errors=errors)
+    failure, _, _ = _Runner._check(runner, sample, phase, dict(away_since), None)
+    return failure
+
+
+def test_an_unloaded_limb_may_float_clear_of_its_hold_only_while_it_is_released():
+    """In an unload phase the limb being released may stop touching its hold (its load is
+    off, and the lift after it is planned on the support without it); any other limb of the
+    support, or that limb in any other phase, touching nothing for ``lost_after`` has lost
+    its hold. The released limb must still stay where the plan has it."""
+    support = {"left_hand": "rung_5", "right_hand": "rung_4", "left_foot": "ground",
+               "right_foot": "ground"}
+    touching = {"left_hand": ("rung_5",), "right_hand": ("rung_4",), "left_foot": (),
+                "right_foot": ("ground",)}
+    away = {"left_foot": 1.0 - 2.0 * ReplaySettings().physics.lost_after}
+
+    def phase(name, releasing):
+        return Phase(name, 3, 0.0, 2.0, support, {}, releasing)
+
+    assert _verdict(phase("unload", "left_foot"), touching, away) is None
+    for name, releasing in (("unload", None), ("unload", "right_foot"), ("load", None)):
+        failure = _verdict(phase(name, releasing), touching, away)
+        assert failure is not None and failure.kind == "lost_hold"
+        assert failure.limb == "left_foot"
+    failure = _verdict(phase("unload", "left_foot"), touching, away, {"left_foot": 0.03})
+    assert failure is not None and failure.kind == "slipped" and failure.limb == "left_foot"
 
 
 def test_move_plan_keeps_one_move(caged_scene):
