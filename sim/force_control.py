@@ -23,6 +23,13 @@ the knees and elbows) and leave the ankles and wrists on their servos (measured:
 torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad at 150-300 rad/s).
 Torques are clipped to the joints' limits. The fingers stay position-servoed (the grip is
 theirs).
+
+With ``support_servo_share``, the light joints of every limb with a commanded load (a
+supporting limb) get the same feedforward torque, and their servos are bounded to that share
+of their torque limit: PyBullet adds a commanded torque to a servo's, so the servo still
+corrects tracking errors (implicitly, stable on any inertia), but beyond its share the
+feedforward, not the engine's solver, sets the torque, and with it the limb's wrench. A limb
+without a commanded load (lifted, swinging, placed) keeps full servos and no feedforward.
 """
 
 from __future__ import annotations
@@ -52,10 +59,13 @@ class ContactForceControl:
         saturation: Tracking error at which a joint's PD alone reaches its torque limit [rad].
         omega: Highest natural frequency of a joint's PD on its own inertia [rad/s].
         damping: Damping ratio of the joint PD [-].
+        support_servo_share: Share of their torque limit the light joints' servos keep on a
+            supporting limb, whose light joints then also get the feedforward torque [-];
+            None leaves every light joint on its full servo without feedforward.
     """
 
     def __init__(self, scene, simulation, joints, *, saturation: float, omega: float,
-                 damping: float) -> None:
+                 damping: float, support_servo_share: float | None = None) -> None:
         self.scene = scene
         self.simulation = simulation
         model = scene.model
@@ -94,6 +104,15 @@ class ContactForceControl:
                            for name, limb in robot.limbs.items()}
         self.last_torque = np.zeros(len(self.joints))
         self._engaged = False
+        self.support_servo_share = support_servo_share
+        self._light_indices = [simulation.loaded.joints[n] for n in self.light]
+        self._light_v = np.array([model.joints[model.getJointId(n)].idx_v
+                                  for n in self.light], dtype=int)
+        self._light_limit = np.array([simulation.torque_limits[n] for n in self.light])
+        chain_of = _limb_chains(scene)
+        #: The limb whose chain (base to pad) each light joint is on (None: no limb's).
+        self.light_limbs = tuple(chain_of.get(n) for n in self.light)
+        self._light_feedforward = np.zeros(len(self.light))
 
     def engage(self) -> None:
         """Switch the joints' velocity motors off: from now on only :meth:`apply` drives
@@ -134,6 +153,8 @@ class ContactForceControl:
                 force = wrench[:3]
                 moment = wrench[3:] - cross(data.oMf[frame].translation, force)
                 tau -= J[:3].T @ force + J[3:].T @ moment
+        self._light_feedforward = np.clip(tau[self._light_v], -self._light_limit,
+                                          self._light_limit)
         feedforward = tau[self.v_index]
         current = q[self.q_index]
         command = feedforward + self.kp * (targets - current) + self.kd * (velocities - v)
@@ -147,7 +168,31 @@ class ContactForceControl:
             self.engage()
         torque = self.torques(targets, velocities, wrenches)
         self.last_torque = torque
+        sim = self.simulation
         pybullet.setJointMotorControlArray(
-            self.simulation.loaded.robot, self.indices, pybullet.TORQUE_CONTROL,
-            forces=torque.tolist(), physicsClientId=self.simulation.client)
+            sim.loaded.robot, self.indices, pybullet.TORQUE_CONTROL,
+            forces=torque.tolist(), physicsClientId=sim.client)
+        if self.support_servo_share is None or not self.light:
+            return
+        supporting = {limb for limb, wrench in wrenches.items() if np.any(wrench)}
+        on = np.array([limb in supporting for limb in self.light_limbs])
+        share = np.where(on, self.support_servo_share, 1.0)
+        # the servo limits apply from the next track(), the torques to the next step
+        sim.set_servo_limits(dict(zip(self.light, share * self._light_limit, strict=True)))
+        pybullet.setJointMotorControlArray(
+            sim.loaded.robot, self._light_indices, pybullet.TORQUE_CONTROL,
+            forces=np.where(on, self._light_feedforward, 0.0).tolist(),
+            physicsClientId=sim.client)
+
+
+def _limb_chains(scene) -> dict[str, str]:
+    """Joint name -> the limb whose chain from the base to its pad the joint is on."""
+    model = scene.model
+    chains = {}
+    for name, limb in scene.robot.limbs.items():
+        joint = model.frames[scene.frame_id(limb.pad_frame)].parentJoint
+        while joint > 1:  # up to the free flyer, joint 1
+            chains[model.names[joint]] = name
+            joint = model.parents[joint]
+    return chains
 

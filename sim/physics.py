@@ -247,6 +247,19 @@ class Simulation:
             physicsClientId=self.client,
         )
 
+    def set_servo_limits(self, limits) -> None:
+        """Set the torque limit [N m] the servos of the named joints run at from the next
+        :meth:`track` on (``limits``: joint name -> torque >= 0)."""
+        for name, torque in limits.items():
+            if name not in self.servo_joints:
+                raise SimInputError.for_field("servo limit joint", name,
+                                              "a servoed joint of the robot")
+            torque = float(torque)
+            if not (np.isfinite(torque) and torque >= 0.0):
+                raise SimInputError.for_field(f"servo limit of {name}", torque,
+                                              "a finite torque >= 0 [N m]")
+            self._servo_forces[self.servo_joints.index(name)] = torque
+
     def joint_positions(self) -> np.ndarray:
         """Measured positions of the servoed joints, :attr:`servo_joints` order [rad]."""
         states = pybullet.getJointStates(

@@ -388,7 +388,8 @@ class _Runner:
 
                 self.control = ContactForceControl(
                     scene, sim, self.joints, saturation=settings.control_saturation,
-                    omega=settings.control_bandwidth, damping=settings.control_damping)
+                    omega=settings.control_bandwidth, damping=settings.control_damping,
+                    support_servo_share=settings.support_servo_share)
                 torqued = set(self.control.joints)
                 #: servo slots still position-controlled: the fingers and the light joints
                 self.position_slots = np.array(

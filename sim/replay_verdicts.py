@@ -91,6 +91,12 @@ class ReplaySettings:
             largest normal-force margin in newtons on every palm and sole; "least_friction",
             no contact above the stance's friction need (measured on the default climb:
             in a left-hand swing it left a foot 2 N from sliding, and the foot slid).
+        support_servo_share: Force control only: the joints too light for the torque loop
+            (the ankles and wrists; in some poses knees, elbows, a hip's yaw) of every limb
+            with a commanded load also get the feedforward torque, and their servos are
+            bounded to this share of their torque limit, so that beyond it the commanded
+            wrench, not the engine's solver, loads the limb; a moving limb's keep full servos
+            (:mod:`sim.force_control`). None (default): full servos, no feedforward.
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -112,6 +118,7 @@ class ReplaySettings:
     control_bandwidth: float = 300.0
     control_damping: float = 1.0
     load_sharing: str = "widest_floor"
+    support_servo_share: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -140,6 +147,13 @@ class ReplaySettings:
         ):
             raise ReplayInputError.for_field("ReplaySettings.grasp_gap", self.grasp_gap,
                                              "None or a gap in [0, 0.02] [m]")
+        share = self.support_servo_share
+        if share is not None and (
+            isinstance(share, bool) or not isinstance(share, (int, float))
+            or not (math.isfinite(share) and 0.0 < share <= 1.0)
+        ):
+            raise ReplayInputError.for_field("ReplaySettings.support_servo_share", share,
+                                             "None or a share of the torque limit in (0, 1]")
         if self.load_sharing not in LOAD_SHARINGS:
             raise ReplayInputError.for_field("ReplaySettings.load_sharing", self.load_sharing,
                                              f"one of {', '.join(LOAD_SHARINGS)}")
@@ -177,6 +191,7 @@ class ReplaySettings:
             "control_bandwidth": self.control_bandwidth,
             "control_damping": self.control_damping,
             "load_sharing": self.load_sharing,
+            "support_servo_share": self.support_servo_share,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -230,7 +245,11 @@ class ReplaySettings:
                ("control_damping", f"{self.control_damping:g}", "joint PD damping ratio"),
                ("load_sharing", self.load_sharing,
                 "widest newton margin on every palm and sole" if
-                self.load_sharing == "widest_floor" else "no contact above the friction need")]
+                self.load_sharing == "widest_floor" else "no contact above the friction need"),
+               ("support_servo_share", "off" if self.support_servo_share is None
+                else f"{self.support_servo_share:g} of the limit",
+                "full servos on ankles and wrists" if self.support_servo_share is None
+                else "supporting limbs' light joints: feedforward, servos bounded to this")]
               if self.control == "force" else []),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),

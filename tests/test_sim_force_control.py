@@ -6,9 +6,11 @@ slow."""
 from __future__ import annotations
 
 import numpy as np
+import pybullet
 import pytest
 
 from scenes import GRAVITY, Scene
+from sim.errors import SimInputError
 from sim.force_control import ContactForceControl
 from sim.physics import Simulation
 from stability.distribution import distribute_forces
@@ -21,16 +23,19 @@ def _body_joints(scene: Scene, simulation: Simulation) -> list[str]:
     return [n for n in simulation.servo_joints if n not in fingers]
 
 
-def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=500):
-    """Run force control at ``q`` for ``steps`` ms; (largest joint error [rad] at the end,
-    base drift [m], controller, simulation readings of the engine's contact forces)."""
+def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=500,
+          share=None, motor_torques=None):
+    """Run force control at ``q`` for ``steps`` ms (``share``: its ``support_servo_share``);
+    (largest joint error [rad] at the end, base drift [m], controller, simulation readings of
+    the engine's contact forces). ``motor_torques``, a dict, collects per light joint the
+    largest servo torque the engine applied over the last half of the run [N m]."""
     with Simulation(scene, q) as sim:
         servo = sim.servo_joints
         targets = np.array([q[scene.robot.joint_q_index(n)] for n in servo])
         sim.track(targets)
         sim.step(300)
         control = ContactForceControl(scene, sim, _body_joints(scene, sim), saturation=0.05,
-                                      omega=300.0, damping=1.0)
+                                      omega=300.0, damping=1.0, support_servo_share=share)
         if not gravity_term:
             control.model = control.model.copy()
             control.model.gravity.linear[:] = 0.0
@@ -40,10 +45,16 @@ def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=5
         if release:
             sim.release()
         base = sim.base_pose()[:3, 3].copy()
-        for _ in range(steps):
+        light = [sim.loaded.joints[n] for n in control.light]
+        for step in range(steps):
             sim.track(targets, slots=positioned)
             control.apply(targets[torqued], np.zeros(len(torqued)), wrenches or {})
             sim.step()
+            if motor_torques is not None and step >= steps // 2:
+                states = pybullet.getJointStates(sim.loaded.robot, light,
+                                                 physicsClientId=sim.client)
+                for name, state in zip(control.light, states, strict=True):
+                    motor_torques[name] = max(motor_torques.get(name, 0.0), abs(state[3]))
         error = np.abs(sim.joint_positions()[torqued] - targets[torqued]).max()
         drift = float(np.linalg.norm(sim.base_pose()[:3, 3] - base))
         forces: dict[str, np.ndarray] = {}
@@ -86,10 +97,13 @@ def test_gravity_compensation_holds_a_pinned_robot_still(ladder_stance):
     assert sagging > 4 * error and sagging > 2e-3, (sagging, error)
 
 
-def test_engine_contact_forces_are_the_commanded_ones(ladder_stance):
+@pytest.mark.parametrize("share", [None, 0.2])
+def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
     """Released on four holds, the engine's contact solver applies per limb the force the
     controller commands (the least-norm distribution of the stance's contacts), within 5 %
-    of the weight, and the base stays within 5 mm."""
+    of the weight, and the base stays within 5 mm; with a ``support_servo_share`` the
+    engine's servo torque on every light joint of these supporting limbs (read back from
+    PyBullet) stays within that share of the joint's limit, the feedforward doing the rest."""
     scene, stance, q = ladder_stance
     contacts = scene.contacts(q, stance)
     com = scene.center_of_mass(q)
@@ -106,13 +120,38 @@ def test_engine_contact_forces_are_the_commanded_ones(ladder_stance):
         wrench = wrenches.setdefault(limb, np.zeros(6))
         wrench[:3] += force
         wrench[3:] += np.cross(contact.position, force)
-    _, drift, _, engine = _hold(scene, q, gravity_term=True, release=True,
-                                wrenches=wrenches, steps=1000)
+    motor: dict[str, float] = {}
+    _, drift, control, engine = _hold(scene, q, gravity_term=True, release=True,
+                                      wrenches=wrenches, steps=1000, share=share,
+                                      motor_torques=motor)
     assert drift < 5e-3
     weight = mass * GRAVITY
     for limb, force in commanded.items():
         measured = engine.get(limb, np.zeros(3))
         assert np.linalg.norm(measured - force) < 0.05 * weight, (limb, measured, force)
+    if share is not None:
+        on_limbs = [n for n, limb in zip(control.light, control.light_limbs, strict=True)
+                    if limb in wrenches]
+        assert any("ankle" in n for n in on_limbs) and any("wrist" in n for n in on_limbs)
+        for name in on_limbs:
+            limit = control.simulation.torque_limits[name]
+            assert motor[name] <= share * limit * (1.0 + 1e-6), (name, motor[name], limit)
+
+
+def test_servo_limits_refuse_unknown_joints_and_bad_torques(ladder_stance):
+    scene, _, q = ladder_stance
+    with Simulation(scene, q) as sim:
+        with pytest.raises(SimInputError, match="left_knee_typo"):
+            sim.set_servo_limits({"left_knee_typo": 1.0})
+        with pytest.raises(SimInputError, match="left_knee"):
+            sim.set_servo_limits({"left_knee": -1.0})
+        sim.set_servo_limits({"left_knee": 3.0})
+        sim.track(np.zeros(len(sim.servo_joints)))
+        index = sim.loaded.joints["left_knee"]
+        # PyBullet keeps the motor's limit as an impulse per step: read it back
+        sim.step()
+        assert abs(pybullet.getJointState(sim.loaded.robot, index,
+                                          physicsClientId=sim.client)[3]) <= 3.0 + 1e-9
 
 
 def test_a_planned_hand_move_completes_under_force_control():

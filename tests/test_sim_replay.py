@@ -120,10 +120,17 @@ def test_bad_settings():
     for share in (-0.1, 1.0, float("nan"), True):
         with pytest.raises(ReplayInputError, match="loaded_limb"):
             ReplaySettings(loaded_limb=share)
+    for share in (0.0, -0.5, 1.5, float("inf"), float("nan"), True, "0.2"):
+        with pytest.raises(ReplayInputError, match="support_servo_share"):
+            ReplaySettings(support_servo_share=share)
     names = [row[0] for row in ReplaySettings().describe()]
     for name in ("joint_error_limit", "slip_distance", "lost_after", "drift_limit",
-                 "finger_time", "time_step", "loaded_limb"):
+                 "finger_time", "time_step", "loaded_limb", "support_servo_share"):
         assert name in names
+    shared = dict((row[0], row[1]) for row in
+                  ReplaySettings(support_servo_share=0.25).describe())
+    assert shared["support_servo_share"] == "0.25 of the limit"
+    assert ReplaySettings(support_servo_share=0.25).to_dict()["support_servo_share"] == 0.25
 
 
 def test_predictions_recompute_the_plan_file(standing_plan):
@@ -341,14 +348,17 @@ def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):
     assert words in err
 
 
-def test_cli_unknown_control(tmp_path, standing_plan, capsys):
+@pytest.mark.parametrize(("option", "value"), [("--control", "torque"),
+                                               ("--support-servo-share", "1.5"),
+                                               ("--support-servo-share", "0")])
+def test_cli_unknown_control_or_bad_share(tmp_path, standing_plan, capsys, option, value):
     from rung.cli import main
 
     path = save_plan(standing_plan, tmp_path / "plan.json")
     with pytest.raises(SystemExit) as info:
-        main(["replay", str(path), "--control", "torque"])
+        main(["replay", str(path), option, value])
     assert info.value.code == 2
-    assert "--control" in capsys.readouterr().err
+    assert option in capsys.readouterr().err
 
 
 def test_cli_missing_plan(tmp_path, capsys):

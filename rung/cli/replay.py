@@ -60,6 +60,13 @@ def add_parser(subparsers) -> None:
              "the widest normal-force margin in newtons on every palm and sole (default), or "
              "no contact above the stance's friction need",
     )
+    parser.add_argument(
+        "--support-servo-share", type=bounded_float(0.0, 1.0, unit="of the torque limit"),
+        default=None, metavar="SHARE",
+        help="force control: the ankles' and wrists' servos of the supporting limbs run at "
+             "this share of their torque limit, with the commanded contact wrench as a "
+             "feedforward torque (default: full servos, no feedforward)",
+    )
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -137,8 +144,9 @@ def _replay_with_progress(replay, scene, plan, args, video):
 
         from sim.replay import ReplaySettings
 
-        return replay(scene, plan, settings=ReplaySettings(control=args.control,
-                                                          load_sharing=args.load_sharing),
+        settings = ReplaySettings(control=args.control, load_sharing=args.load_sharing,
+                                  support_servo_share=args.support_servo_share)
+        return replay(scene, plan, settings=settings,
                       finger_torque=args.finger_torque, gui=args.gui, progress=report,
                       video=video)
 
