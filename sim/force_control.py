@@ -109,9 +109,10 @@ class ContactForceControl:
         self._light_v = np.array([model.joints[model.getJointId(n)].idx_v
                                   for n in self.light], dtype=int)
         self._light_limit = np.array([simulation.torque_limits[n] for n in self.light])
-        chain_of = _limb_chains(scene)
-        #: The limb whose chain (base to pad) each light joint is on (None: no limb's).
-        self.light_limbs = tuple(chain_of.get(n) for n in self.light)
+        chains = _limb_chains(scene)
+        #: The limbs whose chain (base to pad) each light joint is on (a waist joint is on
+        #: both arms'); it is a supporting limb's while any of them carries a load.
+        self.light_limbs = tuple(chains.get(n, frozenset()) for n in self.light)
         self._light_feedforward = np.zeros(len(self.light))
 
     def engage(self) -> None:
@@ -175,7 +176,7 @@ class ContactForceControl:
         if self.support_servo_share is None or not self.light:
             return
         supporting = {limb for limb, wrench in wrenches.items() if np.any(wrench)}
-        on = np.array([limb in supporting for limb in self.light_limbs])
+        on = np.array([not limbs.isdisjoint(supporting) for limbs in self.light_limbs])
         share = np.where(on, self.support_servo_share, 1.0)
         # the servo limits apply from the next track(), the torques to the next step
         sim.set_servo_limits(dict(zip(self.light, share * self._light_limit, strict=True)))
@@ -185,14 +186,14 @@ class ContactForceControl:
             physicsClientId=sim.client)
 
 
-def _limb_chains(scene) -> dict[str, str]:
-    """Joint name -> the limb whose chain from the base to its pad the joint is on."""
+def _limb_chains(scene) -> dict[str, frozenset[str]]:
+    """Joint name -> the limbs whose chains from the base to their pads the joint is on."""
     model = scene.model
-    chains = {}
+    chains: dict[str, set[str]] = {}
     for name, limb in scene.robot.limbs.items():
         joint = model.frames[scene.frame_id(limb.pad_frame)].parentJoint
         while joint > 1:  # up to the free flyer, joint 1
-            chains[model.names[joint]] = name
+            chains.setdefault(model.names[joint], set()).add(name)
             joint = model.parents[joint]
-    return chains
+    return {joint: frozenset(limbs) for joint, limbs in chains.items()}
 

@@ -130,8 +130,8 @@ def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
         measured = engine.get(limb, np.zeros(3))
         assert np.linalg.norm(measured - force) < 0.05 * weight, (limb, measured, force)
     if share is not None:
-        on_limbs = [n for n, limb in zip(control.light, control.light_limbs, strict=True)
-                    if limb in wrenches]
+        on_limbs = [n for n, limbs in zip(control.light, control.light_limbs, strict=True)
+                    if limbs & set(wrenches)]
         assert any("ankle" in n for n in on_limbs) and any("wrist" in n for n in on_limbs)
         for name in on_limbs:
             limit = control.simulation.torque_limits[name]
