@@ -184,6 +184,16 @@ class Robot:
             )
         return int(self.model.getFrameId(name))
 
+    def chain_joints(self, frame: str) -> tuple[str, ...]:
+        """Names of the joints from the named frame up to the floating base, nearest first."""
+        model = self.model
+        joint = int(model.frames[self.frame_id(frame)].parentJoint)
+        names = []
+        while joint > 1:  # 0 is the universe, 1 the floating base
+            names.append(model.names[joint])
+            joint = int(model.parents[joint])
+        return tuple(names)
+
     def joint_q_index(self, name: str) -> int:
         """Index in q of a one-coordinate joint."""
         if name not in self._joint_q_index:

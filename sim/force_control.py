@@ -109,11 +109,12 @@ class ContactForceControl:
         self._light_v = np.array([model.joints[model.getJointId(n)].idx_v
                                   for n in self.light], dtype=int)
         self._light_limit = np.array([simulation.torque_limits[n] for n in self.light])
-        chains = _limb_chains(scene)
+        chains = _limb_chains(robot)
         #: The limbs whose chain (base to pad) each light joint is on (a waist joint is on
         #: both arms'); it is a supporting limb's while any of them carries a load.
         self.light_limbs = tuple(chains.get(n, frozenset()) for n in self.light)
         self._light_feedforward = np.zeros(len(self.light))
+        self._light_on: np.ndarray | None = None  # which light joints' servos are bounded
 
     def engage(self) -> None:
         """Switch the joints' velocity motors off: from now on only :meth:`apply` drives
@@ -154,8 +155,9 @@ class ContactForceControl:
                 force = wrench[:3]
                 moment = wrench[3:] - cross(data.oMf[frame].translation, force)
                 tau -= J[:3].T @ force + J[3:].T @ moment
-        self._light_feedforward = np.clip(tau[self._light_v], -self._light_limit,
-                                          self._light_limit)
+        if self.support_servo_share is not None:
+            self._light_feedforward = np.clip(tau[self._light_v], -self._light_limit,
+                                              self._light_limit)
         feedforward = tau[self.v_index]
         current = q[self.q_index]
         command = feedforward + self.kp * (targets - current) + self.kd * (velocities - v)
@@ -177,23 +179,22 @@ class ContactForceControl:
             return
         supporting = {limb for limb, wrench in wrenches.items() if np.any(wrench)}
         on = np.array([not limbs.isdisjoint(supporting) for limbs in self.light_limbs])
-        share = np.where(on, self.support_servo_share, 1.0)
-        # the servo limits apply from the next track(), the torques to the next step
-        sim.set_servo_limits(dict(zip(self.light, share * self._light_limit, strict=True)))
+        if self._light_on is None or not np.array_equal(on, self._light_on):
+            # the servo limits apply from the next track() on, the torques to the next step
+            share = np.where(on, self.support_servo_share, 1.0)
+            sim.set_servo_limits(dict(zip(self.light, share * self._light_limit, strict=True)))
+            self._light_on = on
         pybullet.setJointMotorControlArray(
             sim.loaded.robot, self._light_indices, pybullet.TORQUE_CONTROL,
             forces=np.where(on, self._light_feedforward, 0.0).tolist(),
             physicsClientId=sim.client)
 
 
-def _limb_chains(scene) -> dict[str, frozenset[str]]:
+def _limb_chains(robot) -> dict[str, frozenset[str]]:
     """Joint name -> the limbs whose chains from the base to their pads the joint is on."""
-    model = scene.model
     chains: dict[str, set[str]] = {}
-    for name, limb in scene.robot.limbs.items():
-        joint = model.frames[scene.frame_id(limb.pad_frame)].parentJoint
-        while joint > 1:  # up to the free flyer, joint 1
-            chains.setdefault(model.names[joint], set()).add(name)
-            joint = model.parents[joint]
+    for name, limb in robot.limbs.items():
+        for joint in robot.chain_joints(limb.pad_frame):
+            chains.setdefault(joint, set()).add(name)
     return {joint: frozenset(limbs) for joint, limbs in chains.items()}
 

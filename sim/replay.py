@@ -344,10 +344,10 @@ class _Runner:
             self.body = np.array([i for i, n in enumerate(servo) if n not in fingers])
             self.joints = tuple(servo[i] for i in self.body)
             self.joint_limb = {}
-            chains = {limb.name: set(_chain_joints(scene, limb.pad_frame))
+            chains = {limb.name: set(robot.chain_joints(limb.pad_frame))
                       for limb in robot.limbs.values()}
             for limb in robot.limbs.values():
-                for joint in _chain_joints(scene, limb.pad_frame):
+                for joint in robot.chain_joints(limb.pad_frame):
                     self.joint_limb.setdefault(joint, limb.name)
             #: per limb: servo slots of the joints only its chain has (no waist, no fingers)
             self.limb_slots = {}
@@ -852,17 +852,6 @@ def _rotation_xyzw(quaternion: np.ndarray) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
-
-
-def _chain_joints(scene, frame: str) -> list[str]:
-    """Names of the joints from the base to ``frame``."""
-    model = scene.model
-    joint = int(model.frames[scene.frame_id(frame)].parentJoint)
-    names = []
-    while joint > 1:  # 0 is the universe, 1 the floating base
-        names.append(model.names[joint])
-        joint = int(model.parents[joint])
-    return names
 
 
 class _PadReader:

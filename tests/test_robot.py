@@ -385,3 +385,17 @@ def test_written_urdf_round_trips_through_pinocchio_with_capsules(tmp_path, huma
     assert ours == theirs
     tagged = humanoid.write_urdf(tmp_path / "pybullet.urdf", capsule_tags=True).read_text()
     assert "<capsule" in tagged and "<cylinder" not in tagged
+
+
+def test_chain_joints_walk_from_a_pad_to_the_base(humanoid):
+    """Each pad's chain, nearest joint first, checked against the model's parent links: every
+    joint's parent is the next one, and the last hangs from the floating base."""
+    model = humanoid.model
+    for limb in humanoid.limbs.values():
+        chain = humanoid.chain_joints(limb.pad_frame)
+        ids = [model.getJointId(name) for name in chain]
+        assert ids[0] == model.frames[humanoid.frame_id(limb.pad_frame)].parentJoint
+        assert [int(model.parents[j]) for j in ids] == ids[1:] + [1]
+    left, right = (set(humanoid.chain_joints(humanoid.limbs[h].pad_frame))
+                   for h in ("left_hand", "right_hand"))
+    assert left & right == {"waist_yaw"}
