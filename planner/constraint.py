@@ -38,6 +38,10 @@ PROJECTION_TOLERANCE = 1e-5
 PROJECTION_ITERATIONS = 30
 #: Damping of the Gauss-Newton normal equations [-].
 DAMPING = 1e-10
+#: Largest distance (2-norm over the state vector [m and rad]) from the state of the last
+#: projection's Jacobian at which a projection starts with that Jacobian as its chord
+#: instead of a Jacobian pass of its own.
+CHORD_REACH = 0.2
 
 
 class HoldKinematics:
@@ -89,6 +93,8 @@ class HoldKinematics:
         # work arrays of the projection, shape (dimension,)
         self._trial = np.zeros(layout.dimension)
         self._outside = np.zeros(layout.dimension, dtype=bool)
+        # the last projection's Jacobian with every column free: (its state, its step solver)
+        self._chord: tuple[np.ndarray, _StepSolver] | None = None
 
     def retarget(self, index: int, placement: pin.SE3) -> None:
         """Set the hold pose of the ``index``-th limb (T_world_pad as a pinocchio SE3)."""
@@ -96,6 +102,7 @@ class HoldKinematics:
         frame, _, rows = self._holds[index]
         self._holds[index] = (frame, placement.inverse(), rows)
         self._x = None  # cached residual and Jacobian belong to the old targets
+        self._chord = None
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Residual (rows,) at the state vector ``x``: forward kinematics only; the returned
@@ -143,25 +150,32 @@ class HoldKinematics:
         A chord Gauss-Newton: the least-norm step of one Jacobian is reused while it keeps
         shrinking the residual (each step then costs forward kinematics only), the Jacobian is
         refreshed when it stops; joints are clamped to their limits, and a joint on a limit
-        whose step points outward is frozen for the rest of the projection.
+        whose step points outward is frozen for the rest of the projection. A projection that
+        starts within :data:`CHORD_REACH` of the state of the last Jacobian (as OMPL's steps
+        along a geodesic do) starts with that Jacobian as its chord.
         """
         lower, upper = self._lower, self._upper
         trial, outside = self._trial, self._outside
         np.maximum(x, lower, out=x)
         np.minimum(x, upper, out=x)
-        # one kinematics pass for the first residual and Jacobian (states handed to a
-        # projection are off the holds, so the Jacobian is almost always needed)
-        self._pass(x, jacobian=True)
-        residual, jacobian = self._residual, self._jacobian
+        residual = self._residual
+        solver = None
+        if self._chord is not None:
+            offset = x - self._chord[0]
+            if np.dot(offset, offset) <= CHORD_REACH * CHORD_REACH:
+                solver = self._chord[1]
+        if solver is None:
+            # one kinematics pass for the first residual and the Jacobian
+            solver = self._refresh(x, None)
+        else:
+            self._pass(x, jacobian=False)
         error = _largest(residual)
         if error <= PROJECTION_TOLERANCE:
             return True
         free = None  # every column free, until a joint is frozen on a limit
-        solver = _StepSolver(jacobian, free)
         for _ in range(PROJECTION_ITERATIONS):
             if solver is None:
-                self._pass(x, jacobian=True)
-                solver = _StepSolver(jacobian, free)
+                solver = self._refresh(x, free)
             step = solver.step(residual)
             np.add(x, step, out=trial)
             if (np.count_nonzero(np.less(trial, lower, out=outside))
@@ -172,8 +186,7 @@ class HoldKinematics:
                     free = np.ones(len(x), dtype=bool)
                 if (blocked & free).any():
                     free = free & ~blocked
-                    self._pass(x, jacobian=True)
-                    solver = _StepSolver(jacobian, free)
+                    solver = self._refresh(x, free)
                     np.add(x, solver.step(residual), out=trial)
                 np.maximum(trial, lower, out=trial)
                 np.minimum(trial, upper, out=trial)
@@ -185,6 +198,18 @@ class HoldKinematics:
             if error > 0.5 * previous:  # slow or diverging: refresh the Jacobian
                 solver = None
         return False
+
+    def _refresh(self, x: np.ndarray, free: np.ndarray | None) -> _StepSolver:
+        """A kinematics pass with the Jacobian at ``x`` (the residual and Jacobian buffers
+        now hold it) and the step solver over its ``free`` columns; with every column free,
+        the solver (on its own copy of the Jacobian) becomes the chord later projections near
+        ``x`` may start with."""
+        self._pass(x, jacobian=True)
+        if free is not None:
+            return _StepSolver(self._jacobian, free)
+        solver = _StepSolver(self._jacobian.copy(), None)
+        self._chord = (x.copy(), solver)
+        return solver
 
 
 def _largest(residual: np.ndarray) -> float:
@@ -265,8 +290,8 @@ class _StepSolver:
     (Cholesky, LAPACK's dpotrf), each step is then a triangular solve pair and a product
     with J^T.
 
-    The Jacobian is borrowed, not copied, when every column is free: :meth:`project`
-    makes a new solver after each Jacobian pass, before the buffer is used again.
+    The Jacobian is borrowed, not copied, when every column is free: hand it a Jacobian
+    that stays as it is while the solver is used.
     """
 
     def __init__(self, jacobian: np.ndarray, free: np.ndarray | None) -> None:

@@ -4,7 +4,7 @@ The planning state is the floating base and every body joint (:class:`StateLayou
 stay as they are). An ``ob.ProjectedStateSpace`` over that ambient space, with the holds as an
 ``ob.Constraint`` (:mod:`planner.constraint`), samples and interpolates only on the
 manifold where every holding pad sits on its hold: each new state is projected back by
-Newton's method, so the holds stay exact to the projection tolerance (1e-6) in every state,
+Newton's method, so the holds stay exact to the projection tolerance (1e-5) in every state,
 not merely at checked points. ``ob.ConstrainedSpaceInformation`` checks motions along the
 manifold's geodesics.
 

@@ -207,3 +207,44 @@ def test_retargeted_projection_lands_on_the_new_hold(caged_scene, pose):
     assert abs(np.linalg.norm(kinematics.residual(x)[12:15]) - 0.01) < 1e-12
     assert kinematics.project(x)
     assert np.max(np.abs(full_residual(kinematics, x))) <= PROJECTION_TOLERANCE
+
+
+def test_a_projection_near_the_last_jacobian_reuses_it_and_still_lands_on_the_holds(
+        caged_scene, pose, monkeypatch):
+    """Within CHORD_REACH of the last Jacobian's state a projection makes no Jacobian pass of
+    its own; it lands on the holds (checked on the full model), as a fresh one does; a state
+    beyond the reach, and any state after ``retarget``, starts with a Jacobian pass."""
+    layout = StateLayout(caged_scene, pose)
+    kinematics = HoldKinematics(caged_scene, layout, HOLDING, pose)
+    passes = []
+    original = kinematics._pass
+    monkeypatch.setattr(kinematics, "_pass", lambda x, *, jacobian: (
+        passes.append(jacobian), original(x, jacobian=jacobian))[1])
+    rng = np.random.default_rng(11)
+    x0 = layout.from_configuration(pose)
+    first = x0 + rng.normal(scale=0.005, size=layout.dimension)
+    assert kinematics.project(first)
+    assert passes[0] is True  # no chord yet
+    for _ in range(10):
+        passes.clear()
+        offset = rng.normal(size=layout.dimension)
+        x = first + 0.5 * constraint.CHORD_REACH * offset / np.linalg.norm(offset)
+        start, fresh = x.copy(), x.copy()
+        assert kinematics.project(x)
+        assert passes[0] is False  # started on the chord: a residual pass
+        assert np.max(np.abs(full_residual(kinematics, x))) <= PROJECTION_TOLERANCE
+        joints = x[layout.offset:]
+        assert np.all(joints >= layout.joint_lower) and np.all(joints <= layout.joint_upper)
+        # it moves the state about as little as a projection with a Jacobian of its own
+        other = HoldKinematics(caged_scene, layout, HOLDING, pose)
+        assert other.project(fresh)
+        moved, least = np.linalg.norm(x - start), np.linalg.norm(fresh - start)
+        assert moved <= 1.05 * least + 1e-3
+    passes.clear()
+    far = x0 + 3.0 * constraint.CHORD_REACH * np.eye(layout.dimension)[layout.offset]
+    kinematics.project(far)
+    assert passes[0] is True
+    passes.clear()
+    kinematics.retarget(0, kinematics.targets[0])
+    kinematics.project(first.copy())
+    assert passes[0] is True

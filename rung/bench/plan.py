@@ -34,6 +34,9 @@ GOALS = (4, 7)
 CLIMB_TIMEOUT = 900.0
 #: Per-motion time limit [s] (``rung plan``'s default).
 TIME_LIMIT = 10.0
+#: Rounds of the per-call timings; the lowest is reported (as ``timeit`` does: the machine's
+#: other load only ever adds time), with the median of the rounds beside it.
+ROUNDS = 15
 
 
 def variants(count: int = VARIANTS, seed: int = SEED) -> list[list[str]]:
@@ -97,9 +100,41 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
     return json.loads(lines[-1])
 
 
-def micro(repeats: int = 300) -> dict:
-    """CPU time per call [us] of the projection and of the validity check, on the default
-    ladder's four-point pose with the left foot free (a foot swing's support)."""
+def _plain_projection(kinematics, lower: np.ndarray, upper: np.ndarray, x: np.ndarray) -> bool:
+    """The baseline projection: plain Gauss-Newton as OMPL's default ``Constraint.project``
+    runs it (a residual and Jacobian pass every iteration, numpy's least-squares step), with
+    the joints clamped to their limits after each step; moves ``x`` in place."""
+    from planner.constraint import PROJECTION_ITERATIONS, PROJECTION_TOLERANCE
+
+    for _ in range(PROJECTION_ITERATIONS):
+        residual, jacobian = kinematics.evaluate(x)
+        if np.max(np.abs(residual)) <= PROJECTION_TOLERANCE:
+            return True
+        x -= np.linalg.lstsq(jacobian, residual, rcond=None)[0]
+        np.clip(x, lower, upper, out=x)
+    return bool(np.max(np.abs(kinematics.residual(x))) <= PROJECTION_TOLERANCE)
+
+
+def _per_call(cases: dict, rounds: int = ROUNDS) -> dict:
+    """CPU time per call of each case ``name: (function, inputs)``, its function called on
+    copies of its inputs, the cases interleaved round by round (so each sees the same
+    machine): ``{name: (lowest, median)}`` of the rounds' means [us]."""
+    means = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, (function, inputs) in cases.items():
+            copies = [x.copy() for x in inputs]
+            began = time.process_time()
+            for x in copies:
+                function(x)
+            means[name].append(1e6 * (time.process_time() - began) / len(inputs))
+    return {name: (min(values), statistics.median(values)) for name, values in means.items()}
+
+
+def micro(repeats: int = 300, rounds: int = ROUNDS) -> dict:
+    """CPU time per call [us] of the projection (and of the baseline projection) and of the
+    validity check, on the default ladder's four-point pose with the left foot free (a foot
+    swing's support): each the lowest and the median of ``rounds`` rounds over ``repeats``
+    states."""
     from ik import StanceSolver
     from planner.constraint import HoldKinematics
     from planner.layout import StateLayout
@@ -116,25 +151,26 @@ def micro(repeats: int = 300) -> dict:
     x0 = layout.from_configuration(q)
     # projections start near the manifold, as OMPL's do (a delta-sized step off it)
     starts = [x0 + rng.normal(scale=0.01, size=len(x0)) for _ in range(repeats)]
-    began = time.process_time()
-    converged = sum(kinematics.project(x.copy()) for x in starts)
-    projection = (time.process_time() - began) / repeats
-    result = {"projection_us": 1e6 * projection, "projection_converged": converged / repeats}
-    projected = []
+    lower = np.concatenate([np.full(layout.offset, -np.inf), layout.joint_lower])
+    upper = np.concatenate([np.full(layout.offset, np.inf), layout.joint_upper])
+    projected, converged = [], 0
     for x in starts:
         x = x.copy()
-        kinematics.project(x)
+        converged += kinematics.project(x)
         projected.append(layout.to_configuration(x))
+    result = {"load_before": os.getloadavg()[0], "projection_converged": converged / repeats}
+    cases = {"projection": (kinematics.project, starts),
+             "plain_projection": (
+                 lambda x: _plain_projection(kinematics, lower, upper, x), starts)}
     for method in ("region", "lp"):
         checker = ValidityChecker(scene, support, reference=q, method=method)
-        states = projected
-        began = time.process_time()
-        for state in states:
-            checker.is_valid(state)
-        result[f"validity_{method}_us"] = 1e6 * (time.process_time() - began) / repeats
+        cases[f"validity_{method}"] = (checker.is_valid, projected)
+    for name, (lowest, median) in _per_call(cases, rounds).items():
+        result[f"{name}_us"], result[f"{name}_median_us"] = lowest, median
     began = time.process_time()
     ValidityChecker(scene, support, reference=q)
     result["checker_build_ms"] = 1e3 * (time.process_time() - began)
+    result["load_after"] = os.getloadavg()[0]
     return result
 
 
@@ -145,6 +181,7 @@ def _median(values) -> str:
 
 def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     from scenes import FEET, HANDS
@@ -152,14 +189,21 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
     console = Console()
     err = Console(stderr=True)
     numbers = micro()
-    table = Table(title="per call (CPU time, default ladder, foot-swing support)")
+    table = Table(title=f"per call (CPU time, default ladder, foot-swing support; lowest and "
+                        f"median of {ROUNDS} interleaved rounds over 300 states)")
     table.add_column("query")
-    table.add_column("us / call", justify="right")
-    table.add_row("projection onto 3 holds (18 rows)", f"{numbers['projection_us']:.0f}")
-    table.add_row("validity check, region", f"{numbers['validity_region_us']:.0f}")
-    table.add_row("validity check, lp", f"{numbers['validity_lp_us']:.0f}")
-    table.add_row("checker build: CoM region and collision pairs (ms, not us)",
-                  f"{numbers['checker_build_ms']:.1f}")
+    table.add_column(escape("lowest [us]"), justify="right")
+    table.add_column(escape("median [us]"), justify="right")
+    for label, key in (("projection onto 3 holds (18 rows)", "projection"),
+                       ("baseline: plain Gauss-Newton, a full pass a step", "plain_projection"),
+                       ("validity check, region", "validity_region"),
+                       ("validity check, lp", "validity_lp")):
+        table.add_row(label, f"{numbers[key + '_us']:.0f}", f"{numbers[key + '_median_us']:.0f}")
+    table.add_row(escape("checker build: CoM region and collision pairs [ms]"),
+                  f"{numbers['checker_build_ms']:.1f}", "")
+    table.caption = (f"load average (1 min) {numbers['load_before']:.1f} before, "
+                     f"{numbers['load_after']:.1f} after, on {os.cpu_count()} cores; "
+                     f"{numbers['projection_converged']:.0%} of projections converged")
     console.print(table)
     rows = []
     folder = os.environ.get("TMPDIR", "/tmp")
@@ -173,8 +217,6 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
             err.print(f"  {'planned' if result['success'] else 'failed'} in "
                       f"{result['time']:.1f} s; {result.get('failure') or ''}")
     summary = Table(title=f"climbs on {count} seeded variants of the default ladder")
-    from rich.markup import escape
-
     for column in ("goal", "success", "valid plans", "median climb [s]", "foot move [s]",
                    "hand move [s]", "failed moves"):
         summary.add_column(escape(column), justify="right")
