@@ -24,6 +24,16 @@ torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad at 150-
 Torques are clipped to the joints' limits. The fingers stay position-servoed (the grip is
 theirs).
 
+That test is per joint and at the start pose; the torque-controlled joints act together, on
+inertias that change with the pose. At every step the PD stiffness K (and the damping, by its
+square root) is therefore scaled down, when needed, until the joints' coupled frequency
+sqrt(lambda_max(K^1/2 (M^-1)_SS K^1/2)) at the measured state, every other joint and the
+base free, is at most that natural frequency. Measured without it, in a climb's left-foot
+lift: the hips' and the waist's yaw coupled at 593 rad/s (dt lambda_max(M^-1 D) = 2.96, past
+the explicit integration's limit of 2); while the unloading foot's contact held that mode
+nothing showed, and once the foot carried less than about 25 N the base's yaw rate changed
+sign every step, growing 1.4-1.5x a step, until the other foot slid.
+
 With ``support_servo_share``, the light joints of every limb with a commanded load (a
 supporting limb) get the same feedforward torque, and their servos are bounded to that share
 of their torque limit: PyBullet adds a commanded torque to a servo's, so the servo still
@@ -35,6 +45,7 @@ without a commanded load (lifted, swinging, placed) keeps full servos and no fee
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -100,6 +111,11 @@ class ContactForceControl:
         #: PD gains [N m/rad, N m s/rad].
         self.kp = stiffness[heavy]
         self.kd = 2.0 * damping * np.sqrt(self.kp * inertia[heavy])
+        self.omega = omega
+        self._root_kp = np.sqrt(self.kp)
+        #: The share of the PD gains of the last :meth:`torques`, and the least so far [-].
+        self.last_gain_scale = 1.0
+        self.least_gain_scale = 1.0
         self.pad_frames = {name: scene.frame_id(limb.pad_frame)
                            for name, limb in robot.limbs.items()}
         self.last_torque = np.zeros(len(self.joints))
@@ -137,6 +153,25 @@ class ContactForceControl:
         q[3:7] = pin.Quaternion(T[:3, :3]).coeffs()
         return q, np.array([states[i][1] for i in self._state_slots])
 
+    def coupled_frequency(self, q: np.ndarray) -> float:
+        """The highest natural frequency of the torque-controlled joints' PD stiffness,
+        coupled through the robot's inverse mass matrix at ``q`` (every other joint and the
+        base free, no contact) [rad/s]: sqrt(lambda_max(K^1/2 (M^-1)_SS K^1/2)) over the
+        torque-controlled joints S."""
+        minv = pin.computeMinverse(self.model, self.data, q)  # its upper triangle
+        block = np.triu(minv[np.ix_(self.v_index, self.v_index)])
+        block = block + np.triu(block, 1).T
+        root = self._root_kp
+        return math.sqrt(np.linalg.eigvalsh(root[:, None] * block * root[None, :])[-1])
+
+    def gain_scale(self, q: np.ndarray) -> float:
+        """The share of the PD stiffness used at ``q`` [-]: 1 while the coupled frequency
+        (:meth:`coupled_frequency`) is at most ``omega``, else (omega / that frequency)^2,
+        which brings it to ``omega`` (the damping is scaled by its square root, so the
+        damping ratio stays)."""
+        fastest = self.coupled_frequency(q)
+        return 1.0 if fastest <= self.omega else (self.omega / fastest) ** 2
+
     def torques(self, targets: np.ndarray, velocities: np.ndarray,
                 wrenches: Mapping[str, np.ndarray]) -> np.ndarray:
         """Joint torques [N m], :attr:`joints` order, for position ``targets`` [rad] and
@@ -160,7 +195,11 @@ class ContactForceControl:
                                               self._light_limit)
         feedforward = tau[self.v_index]
         current = q[self.q_index]
-        command = feedforward + self.kp * (targets - current) + self.kd * (velocities - v)
+        scale = self.gain_scale(q)
+        self.last_gain_scale = scale
+        self.least_gain_scale = min(self.least_gain_scale, scale)
+        command = (feedforward + scale * self.kp * (targets - current)
+                   + math.sqrt(scale) * self.kd * (velocities - v))
         return np.clip(command, -self.limit, self.limit)
 
     def apply(self, targets: np.ndarray, velocities: np.ndarray,

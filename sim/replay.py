@@ -835,6 +835,7 @@ class _Runner:
             friction=dict(getattr(self.simulation, "friction", {}) or {}),
             plan_duration=plan.duration, simulated_time=simulated, wall_time=wall,
             steps=steps,
+            gain_share=None if self.control is None else self.control.least_gain_scale,
         )
 
 

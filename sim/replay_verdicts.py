@@ -491,6 +491,9 @@ class ReplayResult:
         simulated_time: Simulated time after release (pauses included) [s].
         wall_time: Wall time of the stepping loop [s].
         steps: Physics steps taken (pinned phase included).
+        gain_share: Force control only: the least share of its joint PD gains force control
+            used, scaled down to keep the joints' coupled frequency within
+            ``control_bandwidth`` [-] (1: never scaled; None: position control).
     """
 
     completed: bool
@@ -508,6 +511,7 @@ class ReplayResult:
     simulated_time: float
     wall_time: float
     steps: int
+    gain_share: float | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -532,6 +536,7 @@ class ReplayResult:
             "wall_time": self.wall_time,
             "steps": self.steps,
             "real_time_factor": self.real_time_factor,
+            "gain_share": self.gain_share,
         }
         if samples:
             data["samples"] = [s.to_dict() for s in self.samples]

@@ -180,3 +180,92 @@ def test_a_planned_hand_move_completes_under_force_control():
     assert forced.settings.control == "force"
     assert forced.completed, forced.reason
     assert forced.moves[0].predicted_ratio < 1.0
+
+
+def _effective_mass(model, q, v_index: np.ndarray) -> np.ndarray:
+    """The mass matrix the joints ``v_index`` see with every other joint and the base free:
+    the Schur complement M_SS - M_SO M_OO^-1 M_OS of the full mass matrix (crba), computed
+    without pinocchio's inverse."""
+    import pinocchio as pin
+
+    mass = pin.crba(model, model.createData(), q)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    other = np.setdiff1d(np.arange(model.nv), v_index)
+    return (mass[np.ix_(v_index, v_index)] - mass[np.ix_(v_index, other)]
+            @ np.linalg.solve(mass[np.ix_(other, other)], mass[np.ix_(other, v_index)]))
+
+
+@pytest.fixture(scope="module")
+def ground_pose():
+    """A climb's start: feet on the ground, hands on rung 4, knees bent."""
+    from ik import StanceSolver
+
+    scene = Scene.load("ladder_caged")
+    stance = scene.parse_stance("left_hand=4,right_hand=4,left_foot=ground,right_foot=ground")
+    solution = StanceSolver(scene).candidates(stance, 4)[0]
+    assert solution.success, solution.reason
+    return scene, solution.q
+
+
+@pytest.mark.parametrize("coupled", [True, False])
+def test_joint_gains_stay_within_the_bandwidth_coupled_and_in_a_new_pose(ground_pose,
+                                                                         coupled):
+    """Chosen in a climbing pose (knees bent), the torque-controlled joints' gains, coupled
+    through the mass matrix, ring at 300 rad/s at most in a straight-legged pose too (checked
+    against the generalized eigenvalues of K and the effective mass, an independent
+    computation): there the per-joint gains alone give 600 rad/s and an explicit damping
+    past its stability limit. Released in the air without gravity and asked for a 1 mrad step
+    of one hip's yaw, the joints settle on their targets with the scaling; without it
+    (``coupled`` False, a test that fails if the scaling is gone) their error grows."""
+    import scipy.linalg
+
+    scene, q = ground_pose
+    q = q.copy()
+    q[1] += 5.0  # nothing to touch
+    straight = q.copy()
+    for side in ("left", "right"):
+        for joint in ("hip_pitch", "knee", "ankle_pitch"):
+            straight[scene.robot.joint_q_index(f"{side}_{joint}")] = 0.0
+    with Simulation(scene, q) as sim:
+        control = ContactForceControl(scene, sim, _body_joints(scene, sim), saturation=0.05,
+                                      omega=300.0, damping=1.0)
+        assert {"left_hip_yaw", "right_hip_yaw", "waist_yaw"} <= set(control.joints)
+        mass = _effective_mass(control.model, straight, control.v_index)
+        per_joint = np.sqrt(scipy.linalg.eigh(np.diag(control.kp), mass, eigvals_only=True)[-1])
+        assert per_joint > 500.0  # the gains chosen at q, unscaled, in the straight pose
+        scale = control.gain_scale(straight)
+        assert scale < 0.3
+        scaled = scipy.linalg.eigh(np.diag(scale * control.kp), mass, eigvals_only=True)[-1]
+        assert np.sqrt(scaled) == pytest.approx(300.0, rel=1e-6)
+        assert control.gain_scale(q) == pytest.approx(min(1.0, (300.0 / np.sqrt(
+            scipy.linalg.eigh(np.diag(control.kp), _effective_mass(control.model, q,
+                                                                   control.v_index),
+                              eigvals_only=True)[-1])) ** 2), rel=1e-6)
+        if not coupled:
+            control.gain_scale = lambda _q: 1.0
+        # the straight pose, at rest, in the air, without gravity
+        for name in sim.servo_joints:
+            pybullet.resetJointState(sim.loaded.robot, sim.loaded.joints[name],
+                                     straight[scene.robot.joint_q_index(name)],
+                                     physicsClientId=sim.client)
+        pybullet.setGravity(0.0, 0.0, 0.0, physicsClientId=sim.client)
+        control.model = control.model.copy()
+        control.model.gravity.linear[:] = 0.0
+        control.data = control.model.createData()
+        servo = sim.servo_joints
+        targets = np.array([straight[scene.robot.joint_q_index(n)] for n in servo])
+        targets[servo.index("right_hip_yaw")] += 1e-3  # a step to follow
+        torqued = [servo.index(n) for n in control.joints]
+        positioned = np.array([i for i in range(len(servo)) if i not in torqued])
+        sim.release()
+        errors = []
+        for _ in range(300):
+            sim.track(targets, slots=positioned)
+            control.apply(targets[torqued], np.zeros(len(torqued)), {})
+            sim.step()
+            errors.append(np.abs(sim.joint_positions()[torqued] - targets[torqued]).max())
+    settled = max(errors[-100:])
+    if coupled:
+        assert settled < 1e-4, settled
+    else:
+        assert settled > 1e-2, settled

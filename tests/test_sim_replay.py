@@ -451,6 +451,8 @@ def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     assert result["moves"][0]["status"] == "completed"
     # the engine runs at the scene's friction (the product of both bodies' coefficients)
     assert result["friction"] == {"ground": 0.4, "rungs": 0.4}
+    # force control reports the least share of its PD gains it used
+    assert 0.0 < result["gain_share"] <= 1.0
     for segment, stored in zip(result["segments"], foot_move.segments, strict=True):
         planned = max(w.strength_ratio for w in stored.waypoints)
         assert segment["predicted_ratio"] == pytest.approx(planned)

@@ -212,7 +212,9 @@ def print_summary(result, plan) -> None:
     console.print(
         f"engine friction read back: {friction or 'n/a'}; plan {plan.duration:.2f} s, "
         f"simulated {result.simulated_time:.2f} s after release in {result.wall_time:.1f} s "
-        f"wall (real-time factor {result.real_time_factor:.2f})",
+        f"wall (real-time factor {result.real_time_factor:.2f})"
+        + ("" if result.gain_share is None else
+           f"; least share of the joint PD gains force control used: {result.gain_share:.2f}"),
         markup=False,
     )
 
