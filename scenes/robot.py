@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from scenes.errors import ConfigurationError, RobotFileError, UnknownFrameError
 from scenes.robot_file import LIMBS, RobotDescription, load_robot_description
+from stability.wrench import STANDARD_GRAVITY
 
 logger = logging.getLogger(__name__)
 
@@ -115,6 +116,8 @@ class Robot:
             raise RobotFileError(
                 f"{description.source}: pinocchio cannot read the URDF: {error}"
             ) from error
+        # pinocchio's default is 9.81; the project's one constant (PyBullet's too)
+        self.model.gravity.linear[:] = (0.0, 0.0, -STANDARD_GRAVITY)
         if description.config.robot.cylinders_are_capsules:
             cylinders_to_capsules(self.collision_model)
         self.mass = float(pin.computeTotalMass(self.model))

@@ -237,6 +237,16 @@ def friction_needs(plan, grip: float) -> list[float]:
         plan, lambda contacts, limits: scale_limits(contacts, limits, finger=grip))
 
 
+def torque_needs(plan, scene, grip: float):
+    """Per segment: its torque need (:func:`planner.torque.segment_torque_needs`, a
+    :class:`planner.torque.TorqueNeed`) with the grip limits scaled by ``grip`` (Eq 7)."""
+    from planner.torque import segment_torque_needs
+    from sim.limits import scale_limits
+
+    return segment_torque_needs(
+        plan, scene, lambda contacts, limits: scale_limits(contacts, limits, finger=grip))
+
+
 def _friction_used(samples) -> float:
     """Largest friction use of a supporting limb over ``samples`` [-] (NaN: none loaded)."""
     values = [use for sample in samples for limb, use in sample.friction_use.items()
@@ -302,10 +312,11 @@ def replay(
     grip = 1.0 if nominal == 0 else torque / nominal
     predicted_at_torque = predicted_ratios(plan, grip)
     friction_need = friction_needs(plan, grip)
+    torque_need = torque_needs(plan, scene, grip)
     runner = _Runner(scene, plan, settings, torque, gui, progress, video, video_fps,
                      video_size)
     try:
-        return runner.run((predicted_at_torque, friction_need), grip)
+        return runner.run((predicted_at_torque, friction_need, torque_need), grip)
     finally:
         runner.close()
 
@@ -763,7 +774,7 @@ class _Runner:
         return text if phase.name == "track" else f"{text}, {phase.name} phase"
 
     def _result(self, samples, failure, predictions, grip, wall, simulated, steps):
-        predicted_at_torque, friction_need = predictions
+        predicted_at_torque, friction_need, torque_need = predictions
         plan = self.plan
         moves_table = self._move_of_segment()
         by_segment: dict[int, list[ReplaySample]] = {}
@@ -800,6 +811,7 @@ class _Runner:
                 worst_joint=self.joints[int(np.argmax(worst.joint_errors))]
                 if worst is not None and len(worst.joint_errors) else None,
                 max_base_error=max((s.base_error for s in own), default=0.0),
+                torque_need=torque_need[index].share, torque_joint=torque_need[index].joint,
             ))
         move_verdicts = []
         for k, (limb, first, last) in enumerate(self._move_list):
@@ -810,6 +822,7 @@ class _Runner:
                       "completed" if statuses == {"completed"} else "failed")
             measured = [v.measured_ratio for v in parts if not math.isnan(v.measured_ratio)]
             used = [v.friction_used for v in parts if not math.isnan(v.friction_used)]
+            heaviest = max(parts, key=lambda v: v.torque_need)
             move_verdicts.append(MoveVerdict(
                 index=k, limb=limb, segments=(first, last), status=status,
                 failure=failure if status == "failed" else None,
@@ -818,6 +831,7 @@ class _Runner:
                 friction_need=max(v.friction_need for v in parts),
                 measured_ratio=max(measured) if measured else math.nan,
                 friction_used=max(used) if used else math.nan,
+                torque_need=heaviest.torque_need, torque_joint=heaviest.torque_joint,
             ))
         completed = failure is None and bool(samples) and (
             samples[-1].time >= self.timeline.duration - 1e-6)

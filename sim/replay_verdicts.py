@@ -386,6 +386,10 @@ class SegmentVerdict:
         friction_need: Largest least share of its friction a waypoint's support needs
             (:func:`stability.least_friction_scale` of the plan's contacts at the replay's
             finger torque) [-]: 1 means the plan uses all of it, inf that it does not hold.
+        torque_need: Largest least share of the body joints' torque limits with which a
+            waypoint's support holds it statically (:func:`planner.torque.torque_need` of
+            the plan's contacts at the replay's finger torque) [-]: above 1 the joints cannot
+            hold the posture however the load is shared; ``torque_joint`` names the joint.
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts during it [-]
             (NaN when none was sampled).
         friction_used: Largest friction use of a supporting limb in the engine during it
@@ -412,6 +416,8 @@ class SegmentVerdict:
     max_joint_error: float
     worst_joint: str | None
     max_base_error: float
+    torque_need: float = math.nan
+    torque_joint: str | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -427,6 +433,7 @@ class SegmentVerdict:
             "friction_used": _ratio_json(self.friction_used),
             "max_joint_error": self.max_joint_error, "worst_joint": self.worst_joint,
             "max_base_error": self.max_base_error,
+            "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
         }
 
 
@@ -445,6 +452,7 @@ class MoveVerdict:
         friction_need: Largest least share of its friction the plan's supports need [-].
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts [-].
         friction_used: Largest friction use of a supporting limb in the engine [-].
+        torque_need: Largest torque need of its segments [-], ``torque_joint`` its joint.
     """
 
     index: int
@@ -457,6 +465,8 @@ class MoveVerdict:
     friction_need: float
     measured_ratio: float
     friction_used: float
+    torque_need: float = math.nan
+    torque_joint: str | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -468,6 +478,7 @@ class MoveVerdict:
             "friction_need": _ratio_json(self.friction_need),
             "measured_ratio": _ratio_json(self.measured_ratio),
             "friction_used": _ratio_json(self.friction_used),
+            "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
         }
 
 

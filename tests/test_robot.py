@@ -399,3 +399,16 @@ def test_chain_joints_walk_from_a_pad_to_the_base(humanoid):
     left, right = (set(humanoid.chain_joints(humanoid.limbs[h].pad_frame))
                    for h in ("left_hand", "right_hand"))
     assert left & right == {"waist_yaw"}
+
+
+def test_the_model_falls_at_the_project_gravity(humanoid):
+    """Pinocchio's model (force control's gravity torques) uses the same gravity as PyBullet
+    and the estimators, not pinocchio's default 9.81: the base row of the generalized gravity
+    of the whole robot is its weight at 9.80665 m/s^2."""
+    import pinocchio as pin
+
+    model = humanoid.model
+    np.testing.assert_allclose(model.gravity.linear, [0.0, 0.0, -9.80665])
+    q = pin.neutral(model)
+    force = pin.computeGeneralizedGravity(model, model.createData(), q)[:3]
+    assert np.linalg.norm(force) == pytest.approx(humanoid.mass * 9.80665, rel=1e-9)

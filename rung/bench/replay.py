@@ -191,10 +191,9 @@ def run(*, repeats: int) -> None:
         "every move replayed alone from its own start (the climb's moves after a failure are "
         "measured too): moves that failed, predicted (plan) vs measured (engine)",
         ("variant", "control", "move", "limb", "predicted", "recomputed", "measured",
-         "friction need",
-         "friction used", "failure"),
+         "friction need", "friction used", "torque need", "failure"),
         right=("move", "predicted", "recomputed", "measured", "friction need",
-               "friction used"),
+               "friction used", "torque need"),
     )
     bins = [f"need <= {NEED_BINS[0]:g}"] + [
         f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
@@ -259,7 +258,8 @@ def run(*, repeats: int) -> None:
                             _ratio(move.predicted_ratio),
                             _ratio(move.predicted_ratio_at_torque),
                             _ratio(move.measured_ratio), _ratio(move.friction_need),
-                            _ratio(move.friction_used), alone.reason[:100])
+                            _ratio(move.friction_used), _ratio(move.torque_need),
+                            alone.reason[:100])
             add_row(margins, label, control, *(f"{done}/{total}" for done, total in counts))
     console.print(climbs)
     console.print(failures)

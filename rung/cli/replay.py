@@ -157,6 +157,11 @@ def _ratio(value: float) -> str:
     return "inf" if math.isinf(value) else f"{value:.3f}"
 
 
+def _torque(value: float, joint: str | None) -> str:
+    text = _ratio(value)
+    return text if joint is None else f"{text} {joint}"
+
+
 def print_summary(result, plan) -> None:
     from rich.console import Console
 
@@ -170,9 +175,9 @@ def print_summary(result, plan) -> None:
         f"moves: predicted (plan) vs measured (engine) lp strength ratio and friction, finger "
         f"torque {result.finger_torque:g} N m{grip_note}",
         ("move", "limb", "segments", "status", "predicted", "predicted at torque",
-         "measured", "friction need", "friction used", "failure"),
+         "measured", "friction need", "friction used", "torque need", "failure"),
         right=("move", "predicted", "predicted at torque", "measured", "friction need",
-               "friction used"),
+               "friction used", "torque need"),
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
@@ -180,19 +185,23 @@ def print_summary(result, plan) -> None:
                 f"{move.segments[0] + 1}-{move.segments[1] + 1}",
                 move.status, _ratio(move.predicted_ratio),
                 _ratio(move.predicted_ratio_at_torque), _ratio(move.measured_ratio),
-                _ratio(move.friction_need), _ratio(move.friction_used), failure)
+                _ratio(move.friction_need), _ratio(move.friction_used),
+                _torque(move.torque_need, move.torque_joint), failure)
     console.print(moves)
     console.print("friction need: the least share of each mu the plan's supports need "
                   "(1: all of it); friction used: the largest |friction| / (mu normal) of a "
-                  "supporting limb in the engine (1: sliding)", markup=False)
+                  "supporting limb in the engine (1: sliding); torque need: the least share "
+                  "of the body joints' torque limits with which the plan's supports hold the "
+                  "posture statically, and its joint (above 1: the joints cannot)",
+                  markup=False)
     segments = table(
         "segments",
         ("segment", "kind", "limb", "move", "status", "start [s]", "end [s]", "predicted",
          "at torque", "measured max", "measured median", "friction need", "friction used",
-         "joint error [rad]", "worst joint", "base error [mm]"),
+         "torque need", "joint error [rad]", "worst joint", "base error [mm]"),
         right=("segment", "move", "start [s]", "end [s]", "predicted", "at torque",
                "measured max", "measured median", "friction need", "friction used",
-               "joint error [rad]", "base error [mm]"),
+               "torque need", "joint error [rad]", "base error [mm]"),
     )
     for s in result.segments:
         add_row(segments, s.index + 1, s.kind, s.moving_limb or "-",
@@ -201,7 +210,8 @@ def print_summary(result, plan) -> None:
                 "-" if s.end is None else f"{s.end:.2f}", _ratio(s.predicted_ratio),
                 _ratio(s.predicted_ratio_at_torque), _ratio(s.measured_ratio),
                 _ratio(s.measured_ratio_median), _ratio(s.friction_need),
-                _ratio(s.friction_used), f"{s.max_joint_error:.4f}",
+                _ratio(s.friction_used), _torque(s.torque_need, s.torque_joint),
+                f"{s.max_joint_error:.4f}",
                 s.worst_joint or "-", f"{s.max_base_error * 1e3:.1f}")
     console.print(segments)
     settings = table("settings and thresholds", ("setting", "value", "reason"))
