@@ -149,8 +149,13 @@ def torque_need(model: TorqueModel, q, contacts: Sequence[Contact],
             row[0, i * r:(i + 1) * r] = 1.0
         upper.append(row)
         bound.append(np.array([cap]))
-    found = linprog(cost, A_ub=np.vstack(upper), b_ub=np.concatenate(bound),
-                    A_eq=base, b_eq=gravity[:6], bounds=(0.0, None), method="highs")
+    problem = {"A_ub": np.vstack(upper), "b_ub": np.concatenate(bound), "A_eq": base,
+               "b_eq": gravity[:6], "bounds": (0.0, None)}
+    found = linprog(cost, method="highs", **problem)
+    if found.status == 4:
+        # HiGHS's simplex can stop without a verdict near infeasibility (measured: a tenth
+        # of the grip, "model status unknown"); its interior-point method then decides
+        found = linprog(cost, method="highs-ipm", **problem)
     if found.status == 2:  # infeasible: no distribution balances the robot
         return TorqueNeed(share=math.inf, joint=None, forces=None, torques={})
     if found.status != 0:

@@ -123,3 +123,28 @@ def test_a_contact_of_no_limb_is_refused(model, posture):
                     max_force=100.0, effector="torso")
     with pytest.raises(PlannerError, match="torso"):
         torque_need(model, q, [*contacts, stray], limits)
+
+
+def test_a_simplex_without_a_verdict_falls_back_to_the_interior_point_method(
+        model, posture, monkeypatch):
+    """HiGHS's simplex can stop with "model status unknown" (status 4) near infeasibility;
+    the interior-point method then gives the answer, the same as the simplex's when it has
+    one."""
+    from types import SimpleNamespace
+
+    from planner import torque
+
+    q, contacts, limits = posture
+    expected = torque_need(model, q, contacts, limits).share
+    real = torque.linprog
+    methods = []
+
+    def first_without_verdict(*args, method, **kwargs):
+        methods.append(method)
+        if len(methods) == 1:
+            return SimpleNamespace(status=4, message="model status unknown", x=None)
+        return real(*args, method=method, **kwargs)
+
+    monkeypatch.setattr(torque, "linprog", first_without_verdict)
+    assert torque_need(model, q, contacts, limits).share == pytest.approx(expected, rel=1e-5)
+    assert methods == ["highs", "highs-ipm"]

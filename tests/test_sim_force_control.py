@@ -69,15 +69,20 @@ def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=5
         return error, drift, control, forces
 
 
-@pytest.fixture(scope="module")
-def ladder_stance():
+def _solved(text: str):
+    """(scene, stance, q): the default ladder's first IK candidate for the stance ``text``."""
     from ik import StanceSolver
 
     scene = Scene.load("ladder_caged")
-    stance = scene.parse_stance("left_hand=5,right_hand=5,left_foot=1,right_foot=1")
+    stance = scene.parse_stance(text)
     solution = StanceSolver(scene).candidates(stance, 4)[0]
     assert solution.success, solution.reason
     return scene, stance, solution.q
+
+
+@pytest.fixture(scope="module")
+def ladder_stance():
+    return _solved("left_hand=5,right_hand=5,left_foot=1,right_foot=1")
 
 
 def test_gravity_compensation_holds_a_pinned_robot_still(ladder_stance):
@@ -198,13 +203,8 @@ def _effective_mass(model, q, v_index: np.ndarray) -> np.ndarray:
 @pytest.fixture(scope="module")
 def ground_pose():
     """A climb's start: feet on the ground, hands on rung 4, knees bent."""
-    from ik import StanceSolver
-
-    scene = Scene.load("ladder_caged")
-    stance = scene.parse_stance("left_hand=4,right_hand=4,left_foot=ground,right_foot=ground")
-    solution = StanceSolver(scene).candidates(stance, 4)[0]
-    assert solution.success, solution.reason
-    return scene, solution.q
+    scene, _, q = _solved("left_hand=4,right_hand=4,left_foot=ground,right_foot=ground")
+    return scene, q
 
 
 @pytest.mark.parametrize("coupled", [True, False])
