@@ -15,7 +15,7 @@ no distribution holds it at all. A finger contact's force is applied to its hand
 joints upstream of the hand the Jacobian of the contact point is the same either way.
 
 Solved with scipy's ``linprog`` (HiGHS): a diagnostic of plans and replays, not a per-state
-check of the planner (about a millisecond a posture).
+check of the planner (about 5 ms a posture).
 """
 
 from __future__ import annotations

@@ -388,8 +388,9 @@ class SegmentVerdict:
             finger torque) [-]: 1 means the plan uses all of it, inf that it does not hold.
         torque_need: Largest least share of the body joints' torque limits with which a
             waypoint's support holds it statically (:func:`planner.torque.torque_need` of
-            the plan's contacts at the replay's finger torque) [-]: above 1 the joints cannot
-            hold the posture however the load is shared; ``torque_joint`` names the joint.
+            the plan's contacts at the replay's finger torque, every fifth waypoint and the
+            last) [-]: above 1 the joints cannot hold the posture however the load is shared;
+            ``torque_joint`` names the joint.
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts during it [-]
             (NaN when none was sampled).
         friction_used: Largest friction use of a supporting limb in the engine during it
