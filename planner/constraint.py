@@ -87,9 +87,10 @@ class HoldKinematics:
         self._residual = np.zeros(self.rows)
         self._jacobian = np.zeros((self.rows, layout.dimension))
         self._chain_jacobian = np.zeros((self.rows, self._chains.model.nv))
-        # bounds of the whole state vector: the base is unbounded, joints within limits
-        self._lower = np.concatenate([np.full(layout.offset, -np.inf), layout.joint_lower])
-        self._upper = np.concatenate([np.full(layout.offset, np.inf), layout.joint_upper])
+        #: Bounds of the whole state vector, shape (dimension,): the base is unbounded, the
+        #: joints within their limits [m or rad].
+        self.lower = np.concatenate([np.full(layout.offset, -np.inf), layout.joint_lower])
+        self.upper = np.concatenate([np.full(layout.offset, np.inf), layout.joint_upper])
         # work arrays of the projection, shape (dimension,)
         self._trial = np.zeros(layout.dimension)
         self._outside = np.zeros(layout.dimension, dtype=bool)
@@ -154,7 +155,7 @@ class HoldKinematics:
         starts within :data:`CHORD_REACH` of the state of the last Jacobian (as OMPL's steps
         along a geodesic do) starts with that Jacobian as its chord.
         """
-        lower, upper = self._lower, self._upper
+        lower, upper = self.lower, self.upper
         trial, outside = self._trial, self._outside
         np.maximum(x, lower, out=x)
         np.minimum(x, upper, out=x)

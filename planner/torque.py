@@ -21,7 +21,7 @@ check of the planner (about 5 ms a posture).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,9 +29,11 @@ import pinocchio as pin
 from scipy.optimize import linprog
 
 from planner.errors import PlannerError
+from planner.friction import LimitsTransform
 from scenes import Scene
 from stability import Contact, ContactSet
 from stability.pyramid import edge_directions
+from stability.wrench import skew
 
 #: Waypoints of a segment whose torque need is computed: every ``stride``-th, and the last.
 SEGMENT_STRIDE = 5
@@ -53,6 +55,11 @@ class TorqueNeed:
     joint: str | None
     forces: np.ndarray | None
     torques: Mapping[str, float]
+
+    @classmethod
+    def unheld(cls) -> TorqueNeed:
+        """The need of a support no distribution balances: inf."""
+        return cls(share=math.inf, joint=None, forces=None, torques={})
 
 
 class TorqueModel:
@@ -86,17 +93,18 @@ class TorqueModel:
         axes, shape (n, 3, nv)."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        jacobians = np.empty((len(contact_set), 3, model.nv))
-        for i, contact in enumerate(contact_set.contacts):
+        joints = []
+        for contact in contact_set.contacts:
             joint = self.joint_of.get(contact.effector)
             if joint is None:
                 raise PlannerError(f"torque need: contact effector {contact.effector!r} is no "
                                    f"limb's (expected one of {', '.join(self.joint_of)})")
-            J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-            offset = contact_set.positions[i] - data.oMi[joint].translation
-            # v_point = v_joint + omega x offset = v_joint - [offset]x omega
-            jacobians[i] = J[:3] - _skew(offset) @ J[3:]
-        return jacobians
+            joints.append(joint)
+        frames = [pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED) for j in joints]
+        J = np.array(frames).reshape(len(joints), 6, model.nv)
+        offsets = contact_set.positions - np.array([data.oMi[j].translation for j in joints])
+        # v_point = v_joint + omega x offset = v_joint - [offset]x omega
+        return J[:, :3] - skew(offsets) @ J[:, 3:]
 
 
 def torque_need(model: TorqueModel, q, contacts: Sequence[Contact],
@@ -157,7 +165,7 @@ def torque_need(model: TorqueModel, q, contacts: Sequence[Contact],
         # of the grip, "model status unknown"); its interior-point method then decides
         found = linprog(cost, method="highs-ipm", **problem)
     if found.status == 2:  # infeasible: no distribution balances the robot
-        return TorqueNeed(share=math.inf, joint=None, forces=None, torques={})
+        return TorqueNeed.unheld()
     if found.status != 0:
         raise PlannerError(f"torque need: HiGHS failed ({found.message})")
     weights = found.x[:-1].reshape(n, r)
@@ -171,10 +179,6 @@ def torque_need(model: TorqueModel, q, contacts: Sequence[Contact],
         forces=forces,
         torques=dict(zip(model.joints, torque.tolist(), strict=True)),
     )
-
-
-LimitsTransform = Callable[[Sequence[Contact], Mapping[str, float]],
-                           tuple[Sequence[Contact], Mapping[str, float]]]
 
 
 def segment_torque_needs(plan, scene: Scene, transform: LimitsTransform | None = None, *,
@@ -196,11 +200,11 @@ def segment_torque_needs(plan, scene: Scene, transform: LimitsTransform | None =
     for segment in plan.segments:
         waypoints = segment.waypoints
         picked = sorted(set(range(0, len(waypoints), stride)) | {len(waypoints) - 1})
-        worst: TorqueNeed | None = None
+        worst = None
         for k in picked:
             waypoint = waypoints[k]
             if not waypoint.contacts:
-                worst = TorqueNeed(share=math.inf, joint=None, forces=None, torques={})
+                worst = TorqueNeed.unheld()
                 break
             contacts: Sequence[Contact] = waypoint.contacts
             limits: Mapping[str, float] = dict(segment.effector_limits)
@@ -209,11 +213,5 @@ def segment_torque_needs(plan, scene: Scene, transform: LimitsTransform | None =
             need = torque_need(model, waypoint.q, contacts, limits)
             if worst is None or need.share > worst.share:
                 worst = need
-        result.append(worst if worst is not None else
-                      TorqueNeed(share=0.0, joint=None, forces=None, torques={}))
+        result.append(worst)  # a plan's segment has at least one waypoint
     return result
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])

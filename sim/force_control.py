@@ -113,8 +113,7 @@ class ContactForceControl:
         self.kd = 2.0 * damping * np.sqrt(self.kp * inertia[heavy])
         self.omega = omega
         self._root_kp = np.sqrt(self.kp)
-        #: The share of the PD gains of the last :meth:`torques`, and the least so far [-].
-        self.last_gain_scale = 1.0
+        #: The least share of the PD gains :meth:`torques` has used so far [-].
         self.least_gain_scale = 1.0
         self.pad_frames = {name: scene.frame_id(limb.pad_frame)
                            for name, limb in robot.limbs.items()}
@@ -196,7 +195,6 @@ class ContactForceControl:
         feedforward = tau[self.v_index]
         current = q[self.q_index]
         scale = self.gain_scale(q)
-        self.last_gain_scale = scale
         self.least_gain_scale = min(self.least_gain_scale, scale)
         command = (feedforward + scale * self.kp * (targets - current)
                    + math.sqrt(scale) * self.kd * (velocities - v))

@@ -207,9 +207,9 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
     plan's CoM, with the grip limits scaled by ``grip`` (Eq 7) and the segment's effector
     limits [-]."""
     from scenes import GRAVITY
-    from sim.limits import scale_limits
     from stability import evaluate
 
+    transform = _at_grip(grip)
     result = []
     for segment in plan.segments:
         ratios = []
@@ -217,8 +217,7 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
             if not waypoint.contacts:
                 ratios.append(math.inf)
                 continue
-            contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
-                                            finger=grip)
+            contacts, limits = transform(waypoint.contacts, segment.effector_limits)
             verdict = evaluate(contacts, waypoint.com, plan.mass, method="lp",
                                effector_limits=limits, gravity=(0.0, 0.0, -GRAVITY),
                                allow_unused_limits=True)
@@ -227,24 +226,27 @@ def predicted_ratios(plan, grip: float) -> list[list[float]]:
     return result
 
 
+def _at_grip(grip: float):
+    """The contacts-and-limits transform that scales the grip limits by ``grip`` (Eq 7)."""
+    from sim.limits import scale_limits
+
+    return lambda contacts, limits: scale_limits(contacts, limits, finger=grip)
+
+
 def friction_needs(plan, grip: float) -> list[float]:
     """Per segment: its friction need (:func:`planner.segment_friction_needs`) with the grip
     limits scaled by ``grip`` (Eq 7) [-]."""
     from planner import segment_friction_needs
-    from sim.limits import scale_limits
 
-    return segment_friction_needs(
-        plan, lambda contacts, limits: scale_limits(contacts, limits, finger=grip))
+    return segment_friction_needs(plan, _at_grip(grip))
 
 
 def torque_needs(plan, scene, grip: float):
     """Per segment: its torque need (:func:`planner.torque.segment_torque_needs`, a
     :class:`planner.torque.TorqueNeed`) with the grip limits scaled by ``grip`` (Eq 7)."""
     from planner.torque import segment_torque_needs
-    from sim.limits import scale_limits
 
-    return segment_torque_needs(
-        plan, scene, lambda contacts, limits: scale_limits(contacts, limits, finger=grip))
+    return segment_torque_needs(plan, scene, _at_grip(grip))
 
 
 def _friction_used(samples) -> float:

@@ -100,7 +100,7 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
     return json.loads(lines[-1])
 
 
-def _plain_projection(kinematics, lower: np.ndarray, upper: np.ndarray, x: np.ndarray) -> bool:
+def _plain_projection(kinematics, x: np.ndarray) -> bool:
     """The baseline projection: plain Gauss-Newton as OMPL's default ``Constraint.project``
     runs it (a residual and Jacobian pass every iteration, numpy's least-squares step), with
     the joints clamped to their limits after each step; moves ``x`` in place."""
@@ -111,7 +111,7 @@ def _plain_projection(kinematics, lower: np.ndarray, upper: np.ndarray, x: np.nd
         if np.max(np.abs(residual)) <= PROJECTION_TOLERANCE:
             return True
         x -= np.linalg.lstsq(jacobian, residual, rcond=None)[0]
-        np.clip(x, lower, upper, out=x)
+        np.clip(x, kinematics.lower, kinematics.upper, out=x)
     return bool(np.max(np.abs(kinematics.residual(x))) <= PROJECTION_TOLERANCE)
 
 
@@ -151,8 +151,6 @@ def micro(repeats: int = 300, rounds: int = ROUNDS) -> dict:
     x0 = layout.from_configuration(q)
     # projections start near the manifold, as OMPL's do (a delta-sized step off it)
     starts = [x0 + rng.normal(scale=0.01, size=len(x0)) for _ in range(repeats)]
-    lower = np.concatenate([np.full(layout.offset, -np.inf), layout.joint_lower])
-    upper = np.concatenate([np.full(layout.offset, np.inf), layout.joint_upper])
     projected, converged = [], 0
     for x in starts:
         x = x.copy()
@@ -160,8 +158,7 @@ def micro(repeats: int = 300, rounds: int = ROUNDS) -> dict:
         projected.append(layout.to_configuration(x))
     result = {"load_before": os.getloadavg()[0], "projection_converged": converged / repeats}
     cases = {"projection": (kinematics.project, starts),
-             "plain_projection": (
-                 lambda x: _plain_projection(kinematics, lower, upper, x), starts)}
+             "plain_projection": (lambda x: _plain_projection(kinematics, x), starts)}
     for method in ("region", "lp"):
         checker = ValidityChecker(scene, support, reference=q, method=method)
         cases[f"validity_{method}"] = (checker.is_valid, projected)
