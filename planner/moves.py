@@ -35,6 +35,7 @@ from planner.constraint import HoldKinematics
 from planner.errors import PlannerInputError
 from planner.layout import StateLayout
 from planner.motion import MAX_BASE_STEP, MAX_JOINT_STEP, MotionOptions, MotionPlanner
+from planner.torque import TorqueModel, TorqueNeed, torque_need
 from planner.validity import Reason, StabilityReason, ValidityChecker
 from scenes import Scene, Stance
 
@@ -52,6 +53,11 @@ STEPS = ("goal", "shift", "lift", "swing", "place")
 RAY_TURNS = (15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0, 75.0, -75.0, 90.0, -90.0)
 #: Balanced postures a shift tries to reach before it gives up (each a constrained motion).
 SHIFT_MOTIONS = 2
+#: Waypoints of a move's lift, swing and place between those whose torque need is checked
+#: (each segment's last is checked too): a torque need changes by about 0.003 of a limit from
+#: one waypoint to the next (measured on a hip-limited swing), and each check is an LP of
+#: about 4 ms.
+TORQUE_STRIDE = 10
 #: How far a ray is followed [m], and in what steps.
 RAY_REACH = 0.3
 RAY_STEP = 0.005
@@ -84,6 +90,11 @@ class MoveOptions:
             share: where the geometry allows it, a plan then keeps friction in reserve for
             what the plan does not model (a controller's force errors, the swing's
             dynamics). None: no such attempts.
+        torque_share: The largest share of any body joint's torque limit with which the
+            move's three-point postures must hold statically (:func:`planner.torque.torque_need`
+            on the support's contacts at the checked friction share), > 0 [-]: the shift's
+            end, the goal, and every :data:`TORQUE_STRIDE`-th waypoint of the lift, swing and
+            place. None: joint torques are not checked.
         motion: Options of the constrained motions.
     """
 
@@ -97,6 +108,7 @@ class MoveOptions:
     balance_inside: float = 0.03
     shift_inside: float = 0.04
     friction_reserve: float | tuple[float, ...] | None = None
+    torque_share: float | None = 1.0
     motion: MotionOptions = field(default_factory=MotionOptions)
 
     def __post_init__(self) -> None:
@@ -108,6 +120,11 @@ class MoveOptions:
                 raise PlannerInputError(name, value, "an integer >= 1")
         if not isinstance(self.motion, MotionOptions):
             raise PlannerInputError("motion", self.motion, "a MotionOptions")
+        share = self.torque_share
+        if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float))
+                                  or not (math.isfinite(share) and share > 0.0)):
+            raise PlannerInputError("torque_share", share,
+                                    "None, or a share of the joints' torque limits > 0 [-]")
         reserve = self.friction_reserve
         shares = (reserve,) if isinstance(reserve, (int, float)) else reserve
         if reserve is not None and (
@@ -140,7 +157,9 @@ class MoveFailure:
         step: The step that failed (one of :data:`STEPS`).
         kind: ``ik`` (no goal configuration), ``unstable`` (no stable three-point support),
             ``timeout`` (no swing within the time limit), ``collision``, ``off_holds``,
-            ``joint_limits`` or ``invalid`` (a waypoint failed its check), ``projection``.
+            ``joint_limits`` or ``invalid`` (a waypoint failed its check), ``projection``,
+            ``torque`` (a posture needs more of a joint's torque than
+            :attr:`MoveOptions.torque_share`).
         reason: A sentence for a person.
         com_distance: For ``unstable``: the CoM's distance outside the three-point region [m].
         detail: The typed validity reason, when one decided it.
@@ -262,6 +281,9 @@ class MovePlanner:
         from ik import LadderFrame
 
         self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
+        self._torque = None if self.options.torque_share is None else TorqueModel(scene)
+        self._torque_checks = 0
+        self._torque_seconds = 0.0
         robot = scene.robot
         self._finger_index = {
             limb: np.array([robot.joint_q_index(j) for f in spec.fingers for j in f], dtype=int)
@@ -325,6 +347,7 @@ class MovePlanner:
         for spec in specs:
             try:
                 goal = self._goal(q, target, spec, three, limb, stance)
+                self._check_torque(goal, three, limb, stance, target, "goal", "the goal")
                 shifted = self._shift(q, stance, spec, three, limb, target)
                 start_of_swing = shifted.path[-1] if shifted is not None else q
                 lift = self._guarded(start_of_swing, support, limb, stance, "lift", target)
@@ -338,6 +361,8 @@ class MovePlanner:
                         break
                 if swing is None:
                     raise _Failed(self._last_swing_failure)
+                for segment in (lift, swing, place):
+                    self._check_torque_path(segment, three, limb, stance, target)
             except _Failed as failed:
                 last = failed.failure
                 logger.info("%s (candidate %d)", last.describe(), spec.index)
@@ -359,6 +384,48 @@ class MovePlanner:
 
     def _fail(self, limb, source, target, step, kind, reason, **extra) -> _Failed:
         return _Failed(MoveFailure(limb, str(source), str(target), step, kind, reason, **extra))
+
+    # -- joint torques -----------------------------------------------------------------------
+
+    def _excess_torque(self, q: np.ndarray, support: ValidityChecker) -> TorqueNeed | None:
+        """The torque need of ``q`` on ``support``'s contacts (at its checked friction) when
+        it is above :attr:`MoveOptions.torque_share`; None when within it or not checked."""
+        if self._torque is None:
+            return None
+        began = time.perf_counter()
+        need = torque_need(self._torque, q, support.checked_contacts, support.effector_limits)
+        self._torque_checks += 1
+        self._torque_seconds += time.perf_counter() - began
+        return need if need.share > self.options.torque_share else None
+
+    @property
+    def torque_checks(self) -> tuple[int, float]:
+        """Torque needs computed so far, and the wall time they took [s] (the friction
+        reserve's attempts included)."""
+        planners = (self, *self._reserved)
+        return (sum(p._torque_checks for p in planners),
+                sum(p._torque_seconds for p in planners))
+
+    def _torque_failure(self, need: TorqueNeed, limb, source, target, step, where) -> _Failed:
+        held = (f"needs {need.share:.2f} of {need.joint}'s torque limit" if need.joint
+                else "cannot be held by any force distribution")
+        return self._fail(limb, source, target, step, "torque",
+                          f"{where} {held} (at most {self.options.torque_share:g} allowed)")
+
+    def _check_torque(self, q, support, limb, source, target, step, where) -> None:
+        need = self._excess_torque(q, support)
+        if need is not None:
+            raise self._torque_failure(need, limb, source, target, step, where)
+
+    def _check_torque_path(self, segment: PlannedSegment, support, limb, source, target
+                           ) -> None:
+        """Every :data:`TORQUE_STRIDE`-th waypoint of ``segment`` and its last."""
+        if self._torque is None:
+            return
+        path = segment.path
+        for index in sorted(set(range(0, len(path), TORQUE_STRIDE)) | {len(path) - 1}):
+            self._check_torque(path[index], support, limb, source, target, segment.kind,
+                               f"waypoint {index} of the {segment.kind}")
 
     def _goal(self, q, target, spec, three, limb, stance) -> np.ndarray:
         support = stance.with_hold(limb, None)
@@ -432,7 +499,10 @@ class MovePlanner:
 
     def _shift(self, q, stance, spec, three, limb, target) -> PlannedSegment | None:
         com = self.scene.center_of_mass(q)
-        if three.com_distance(com) <= -self.options.balance_inside:
+        # the CoM inside the region, and the joints can hold it there: no shift
+        inside = three.com_distance(com) <= -self.options.balance_inside
+        excess = self._excess_torque(q, three) if inside else None
+        if inside and excess is None:
             return None
         balanced = None
         four = self._checker(stance, q)
@@ -452,11 +522,19 @@ class MovePlanner:
             if not (candidate is not None and four.is_valid(candidate)
                     and three.com_distance(self.scene.center_of_mass(candidate)) <= 0.0):
                 continue
+            over = self._excess_torque(candidate, three)
+            if over is not None:
+                excess = over
+                continue
             balanced = candidate
             result = self.motion.plan(q, balanced, stance)
             motions += 1
             if result.success or motions >= SHIFT_MOTIONS:
                 break
+        if balanced is None and excess is not None:
+            raise self._torque_failure(excess, limb, stance, target, "shift",
+                                       f"no posture tried on {stance.with_hold(limb, None)} "
+                                       "is held by the joints: the last")
         if balanced is None:
             raise self._fail(limb, stance, target, "shift", "unstable",
                              f"no stable three-point support for {limb}: the CoM is "

@@ -296,6 +296,8 @@ class ValidityChecker:
         checked = self.contacts if self.friction_scale == 1.0 else tuple(
             Contact(c.position, c.normal, c.mu * self.friction_scale, c.max_force, c.effector)
             for c in self.contacts)
+        #: The contacts whose stability is checked: :attr:`contacts` at ``friction_scale``.
+        self.checked_contacts: tuple[Contact, ...] = checked
         self.contact_set = ContactSet.build(checked, self.effector_limits,
                                             allow_unused_limits=True)
         self.problem = ForceLimitedProblem(self.contact_set)

@@ -59,6 +59,22 @@ def test_bad_friction_scale(capsys, option, value):
     assert option in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("value", ["0", "10.5", "nan", "inf", "much"])
+def test_bad_torque_share(capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--to-rung", "4", "--torque-share", value, "--out", "p.json"])
+    assert info.value.code == 2
+    assert "--torque-share" in capsys.readouterr().err
+
+
+def test_torque_share_and_no_torque_check_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--to-rung", "4", "--torque-share", "0.8", "--no-torque-check",
+              "--out", "p.json"])
+    assert info.value.code == 2
+    assert "not allowed with" in capsys.readouterr().err
+
+
 def test_motion_options_refuse_a_bad_friction_share():
     from planner import MotionOptions, PlannerInputError
 

@@ -5,6 +5,7 @@ most 0.02 rad and 1 cm apart. Planning is slow: these tests are marked slow."""
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -240,6 +241,63 @@ def test_a_hand_move_keeps_a_friction_reserve_by_a_shift_off_the_centre(caged_sc
 def test_bad_friction_reserve_is_refused(reserve):
     with pytest.raises(PlannerInputError, match="friction_reserve"):
         MoveOptions(friction_reserve=reserve)
+
+
+@pytest.mark.parametrize("share", [0.0, -1.0, math.nan, math.inf, True, "1"])
+def test_bad_torque_share_is_refused(share):
+    with pytest.raises(PlannerInputError, match="torque_share"):
+        MoveOptions(torque_share=share)
+
+
+@pytest.mark.slow
+def test_every_three_point_waypoint_is_held_by_the_joints(caged_scene, foot_move):
+    """The torque need of the lift, swing and place, every waypoint (the planner checks every
+    TORQUE_STRIDE-th), from contacts extracted again at q: within the share, plus the drift
+    between checked waypoints that TORQUE_STRIDE allows (0.003 a waypoint)."""
+    from planner.moves import TORQUE_STRIDE
+    from planner.torque import TorqueModel, torque_need
+
+    scene = caged_scene
+    _, _, result = foot_move
+    model = TorqueModel(scene)
+    for segment in result.segments:
+        if segment.kind == "shift":
+            continue
+        limits = scene.effector_limits(segment.support)
+        for index, q in enumerate(segment.path):
+            need = torque_need(model, q, scene.contacts(q, segment.support), limits).share
+            checked = index % TORQUE_STRIDE == 0 or index == len(segment.path) - 1
+            assert need <= 1.0 + (1e-6 if checked else 0.003 * TORQUE_STRIDE), (
+                segment.kind, index, need)
+
+
+@pytest.mark.slow
+def test_a_move_beyond_the_joints_fails_and_names_the_joint(caged_scene, foot_move):
+    """With the joints allowed far less than the planned move's goal needs, the move fails as
+    a torque failure that names the joint and a need above the share."""
+    import re
+
+    from planner.torque import TorqueModel, torque_need
+
+    scene = caged_scene
+    q, stance, result = foot_move
+    goal = result.end_q
+    support = stance.with_hold("left_foot", None)
+    need = torque_need(TorqueModel(scene), goal, scene.contacts(goal, support),
+                       scene.effector_limits(support))
+    seed_ompl(7)
+    share = 0.2 * need.share
+    planner = MovePlanner(scene, MoveOptions(torque_share=share))
+    failed = planner.plan(q, stance, "left_foot", OnRung(1))
+    assert not failed.success
+    assert failed.failure.kind == "torque", failed.failure.describe()
+    found = re.search(r"needs ([0-9.]+) of (\w+)'s torque limit", failed.failure.reason)
+    assert found, failed.failure.reason
+    assert float(found.group(1)) > share
+    assert found.group(2) in TorqueModel(scene).joints
+    # without the check the same move is planned
+    assert MovePlanner(scene, MoveOptions(torque_share=None)).plan(
+        q, stance, "left_foot", OnRung(1)).success
 
 
 @pytest.mark.slow

@@ -4,8 +4,10 @@ Climbs from the default start (feet on the ground) to feet on rung 4 and to feet
 (torso inside the cage) on seeded variants of the default caged ladder: rung spacing
 0.25-0.36 m, rung diameter 25-45 mm, cage clearance 0.69-0.76 m, cage start 2.0-2.4 m (drawn
 uniformly from one numpy generator seeded with :data:`SEED`). Each climb is planned in a fresh
-process (OMPL seeds its generator once per process) and its plan re-validated with
-``planner.validate_plan``. Also measured on the default ladder: the hold constraint's
+process (OMPL seeds its generator once per process), its plan re-validated with
+``planner.validate_plan`` and its largest torque need computed (``planner.torque``, every fifth
+waypoint of each segment and its last); the planner's own torque checks are counted and timed.
+Also measured on the default ladder: the hold constraint's
 projection and the validity checker, CPU time per call (the machine is shared, so CPU time
 is steadier than wall time).
 
@@ -58,7 +60,7 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
     code = (
         "import json, sys, time\n"
         "from planner import ClimbOptions, ClimbPlanner, MotionOptions, MoveOptions, "
-        "build_plan, save_plan, seed_ompl, validate_plan\n"
+        "build_plan, save_plan, seed_ompl, segment_torque_needs, validate_plan\n"
         "from scenes import Scene\n"
         "overrides, goal, seed, out, limit, budget = json.loads(sys.argv[1])\n"
         "seed_ompl(seed)\n"
@@ -71,12 +73,16 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
         "        moves.append({'limb': data.limb, 'success': data.success, "
         "'time': data.planning_time})\n"
         "began = time.perf_counter()\n"
-        "climb = ClimbPlanner(scene, options, progress=progress).plan(goal)\n"
+        "planner = ClimbPlanner(scene, options, progress=progress)\n"
+        "climb = planner.plan(goal)\n"
         "elapsed = time.perf_counter() - began\n"
+        "checks, check_time = planner.moves.torque_checks\n"
         "plan = build_plan(scene, climb, scene_name='ladder_caged', overrides=overrides)\n"
         "save_plan(plan, out)\n"
         "report = validate_plan(plan, scene)\n"
+        "torque = max((n.share for n in segment_torque_needs(plan, scene)), default=0.0)\n"
         "print(json.dumps({'success': climb.success, 'time': elapsed, 'moves': moves, "
+        "'torque_checks': checks, 'torque_time': check_time, 'torque_need': torque, "
         "'failure': climb.failure_text(), 'valid': report.valid, "
         "'waypoints': report.waypoints, 'violations': len(report.violations)}))\n"
     )
@@ -171,6 +177,17 @@ def micro(repeats: int = 300, rounds: int = ROUNDS) -> dict:
     return result
 
 
+def _torque_share(rows) -> str:
+    """The planner's torque checks in ``rows``: their count per climb and their share of the
+    planning time."""
+    spent = sum(r.get("time", 0.0) for r in rows)
+    checks = sum(r.get("torque_checks", 0) for r in rows)
+    if not rows or spent <= 0.0:
+        return "-"
+    return (f"{checks / len(rows):.0f} a climb, "
+            f"{sum(r.get('torque_time', 0.0) for r in rows) / spent:.1%} of the time")
+
+
 def _median(values) -> str:
     values = list(values)
     return f"{statistics.median(values):.2f}" if values else "-"
@@ -215,7 +232,7 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
                       f"{result['time']:.1f} s; {result.get('failure') or ''}")
     summary = Table(title=f"climbs on {count} seeded variants of the default ladder")
     for column in ("goal", "success", "valid plans", "median climb [s]", "foot move [s]",
-                   "hand move [s]", "failed moves"):
+                   "hand move [s]", "failed moves", "torque checks", "largest torque need"):
         summary.add_column(escape(column), justify="right")
     for goal in goals:
         mine = [r for r in rows if r["goal"] == goal]
@@ -227,7 +244,8 @@ def bench(count: int = VARIANTS, goals=GOALS, seed: int = 1) -> None:
             f"feet on rung {goal}", f"{len(planned)}/{len(mine)}",
             f"{sum(r['valid'] for r in planned)}/{len(planned)}",
             _median(r["time"] for r in planned), _median(feet), _median(hands),
-            str(sum(not m["success"] for m in moves)))
+            str(sum(not m["success"] for m in moves)), _torque_share(mine),
+            max((f"{r['torque_need']:.2f}" for r in planned), default="-"))
     console.print(summary)
     failures = [r for r in rows if not r["success"]]
     for r in failures:

@@ -56,6 +56,14 @@ def add_parser(subparsers) -> None:
                              "mu (several R: tried in increasing order), and only a move that "
                              "cannot be planned so with the --friction-scale share (default: "
                              "no such attempts)")
+    torque = parser.add_mutually_exclusive_group()
+    torque.add_argument("--torque-share", type=bounded_float(0.0, 10.0, unit=""), default=1.0,
+                        metavar="S",
+                        help="largest share of any joint's torque limit with which each "
+                             "move's three-point postures must hold statically, in (0, 10] "
+                             "(default 1: within the limits)")
+    torque.add_argument("--no-torque-check", action="store_true",
+                        help="do not check the joints' torques")
     parser.add_argument("--max-moves", type=bounded_int(1, 1000), default=80, metavar="N",
                         help="moves the search may plan before it gives up (default 80)")
     parser.add_argument("--out", required=True, metavar="FILE",
@@ -84,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         save_plan,
         seed_ompl,
         segment_friction_needs,
+        segment_torque_needs,
     )
     from rung.cli.common import add_row, output_file, table
     from rung.cli.scene_args import load_scene_from_args
@@ -106,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
     options = ClimbOptions(
         max_evaluations=args.max_moves,
         move=MoveOptions(friction_reserve=reserve_shares,
+                         torque_share=None if args.no_torque_check else args.torque_share,
                          motion=MotionOptions(planner=args.planner,
                                               time_limit=args.time_limit,
                                               friction_scale=args.friction_scale)),
@@ -155,21 +165,27 @@ def run(args: argparse.Namespace) -> int:
                     f"{climb.planning_time:.1f} s planning ({climb.evaluations} moves tried)"
                     f"{reserve}",
                     ["move", "limb", "to", "status", "plan [s]", "max ratio", "friction need",
-                     "min clear [mm]"],
-                    right=("move", "plan [s]", "max ratio", "friction need", "min clear [mm]"))
+                     "torque need", "min clear [mm]"],
+                    right=("move", "plan [s]", "max ratio", "friction need", "torque need",
+                           "min clear [mm]"))
     stances = climb.stances
     needs = segment_friction_needs(plan)
+    torques = [need.share for need in segment_torque_needs(plan, scene)]
     for index, move in enumerate(plan.moves):
         target = (str(stances[move.to_stance].hold_of(move.limb))
                   if move.to_stance is not None else "-")
-        need = (max(needs[move.segments[0]:move.segments[1] + 1])
-                if move.segments is not None else None)
+        span = (slice(move.segments[0], move.segments[1] + 1) if move.segments is not None
+                else None)
+        need = max(needs[span]) if span is not None else None
+        torque_need = max(torques[span]) if span is not None else None
         add_row(summary, str(index + 1), move.limb, target, move.status,
                 _number(move.planning_time, digits=1), _number(move.max_strength_ratio),
-                _number(need), _number(move.min_clearance, 1000.0, 1))
+                _number(need), _number(torque_need), _number(move.min_clearance, 1000.0, 1))
     console.print(summary)
     console.print("friction need: the least share of each mu with which the move's supports "
-                  "hold at every waypoint (1: all of it)", markup=False)
+                  "hold at every waypoint (1: all of it); torque need: the least share of "
+                  "the joints' torque limits with which they hold statically, every fifth "
+                  "waypoint of a segment and its last", markup=False)
     console.print(f"wrote {out}")
     if not climb.success:
         err.print(f"rung plan: not planned: {climb.failure_text()}")
