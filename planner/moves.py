@@ -54,9 +54,10 @@ RAY_TURNS = (15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0, 75.0, -75.0, 90
 #: Balanced postures a shift tries to reach before it gives up (each a constrained motion).
 SHIFT_MOTIONS = 2
 #: Waypoints of a move's lift, swing and place between those whose torque need is checked
-#: (each segment's last is checked too): a torque need changes by about 0.003 of a limit from
-#: one waypoint to the next (measured on a hip-limited swing), and each check is an LP of
-#: about 4 ms.
+#: (each segment's last is checked too; each check is an LP of about 4 ms). Measured over two
+#: climbs' lifts, swings and places, every waypoint computed: a need changes by at most 0.015
+#: from one waypoint to the next, and no waypoint between checked ones needs more than 0.015
+#: above the largest checked need of its segment.
 TORQUE_STRIDE = 10
 #: How far a ray is followed [m], and in what steps.
 RAY_REACH = 0.3

@@ -14,8 +14,9 @@ within the contacts' limits lets the robot hold the posture on its joints' torqu
 no distribution holds it at all. A finger contact's force is applied to its hand: for the
 joints upstream of the hand the Jacobian of the contact point is the same either way.
 
-Solved with scipy's ``linprog`` (HiGHS): a diagnostic of plans and replays, not a per-state
-check of the planner (about 5 ms a posture).
+Solved with scipy's ``linprog`` (HiGHS), about 4-5 ms a posture: too slow for every state
+OMPL checks, so the planner applies it to a move's three-point postures at a stride
+(:attr:`planner.MoveOptions.torque_share`), and the replay reports it per segment.
 """
 
 from __future__ import annotations

@@ -529,7 +529,10 @@ class _Runner:
         first, second, weight = self.timeline.knot_weights(t)
         a, b = self._load(first), self._load(second)
         wrenches = {}
-        for limb in set(a) | set(b):
+        # in the limbs' order, never a set's: force control sums the limbs' J^T W in this
+        # order, and a set's order changes with the process's string hash seed (measured: the
+        # same plan replayed in two processes then parted after 90 s, 1e-16 at the start)
+        for limb in [*a, *(limb for limb in b if limb not in a)]:
             wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
                               + weight * b.get(limb, np.zeros(6)))
         self.control.apply(targets[self.torque_slots], velocities[self.torque_slots],

@@ -468,6 +468,40 @@ def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     assert frames >= 25 * foot_move.duration
 
 
+_REPLAY_DIGEST = """
+import hashlib, sys
+import numpy as np
+from planner import load_plan
+from sim.replay import replay
+result = replay(None, load_plan(sys.argv[1]))
+digest = hashlib.sha256()
+for s in result.samples:
+    row = [s.time, s.base_error, *s.joint_errors, *(s.pad_errors[k] for k in sorted(s.pad_errors))]
+    digest.update(np.array(row, dtype=float).tobytes())
+print(digest.hexdigest())
+"""
+
+
+@pytest.mark.slow
+def test_a_replay_does_not_depend_on_the_string_hash_seed(tmp_path, foot_move):
+    """The same plan replayed in processes with different string hash seeds gives the same
+    samples, bit for bit (force control once summed the limbs' wrenches in a set's order,
+    which the hash seed changes; a whole climb's outcome then changed with the process)."""
+    import os
+    import subprocess
+    import sys
+
+    path = save_plan(foot_move, tmp_path / "plan.json")
+    runs = []
+    for seed in ("1", "3", "5"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        runs.append(subprocess.Popen([sys.executable, "-c", _REPLAY_DIGEST, str(path)],
+                                     env=env, stdout=subprocess.PIPE, text=True))
+    digests = {run.communicate(timeout=600)[0].strip() for run in runs}
+    assert all(run.returncode == 0 for run in runs)
+    assert len(digests) == 1, digests
+
+
 @pytest.mark.slow
 def test_cut_grip_that_lp_does_not_need_still_completes(foot_move):
     """On the default ladder (mu 0.4) the palms and feet hold this move without the
