@@ -530,8 +530,9 @@ class _Runner:
         a, b = self._load(first), self._load(second)
         wrenches = {}
         # in the limbs' order, never a set's: force control sums the limbs' J^T W in this
-        # order, and a set's order changes with the process's string hash seed (measured: the
-        # same plan replayed in two processes then parted after 90 s, 1e-16 at the start)
+        # order, and a set's order changes with the process's string hash seed (measured: a
+        # whole climb replayed in five processes stopped in move 3 once and in move 11 four
+        # times, with two different limbs sliding there)
         for limb in [*a, *(limb for limb in b if limb not in a)]:
             wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
                               + weight * b.get(limb, np.zeros(6)))
