@@ -531,8 +531,8 @@ class _Runner:
         wrenches = {}
         # in the limbs' order, never a set's: force control sums the limbs' J^T W in this
         # order, and a set's order changes with the process's string hash seed (measured: a
-        # whole climb replayed in five processes stopped in move 3 once and in move 11 four
-        # times, with two different limbs sliding there)
+        # whole climb replayed in seven processes stopped in move 3 once and in move 11 six
+        # times, a foot sliding in five of those and a hand in one)
         for limb in [*a, *(limb for limb in b if limb not in a)]:
             wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
                               + weight * b.get(limb, np.zeros(6)))
