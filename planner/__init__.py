@@ -51,6 +51,7 @@ _LAZY: dict[str, str] = {
     "MoveOptions": "planner.moves",
     "MovePlanner": "planner.moves",
     "MoveResult": "planner.moves",
+    "TorqueCheckStats": "planner.moves",
     "PlannedSegment": "planner.moves",
     "ClimbOptions": "planner.sequence",
     "ClimbPlanner": "planner.sequence",

@@ -148,6 +148,30 @@ class MoveOptions:
 
 
 @dataclass(frozen=True)
+class TorqueCheckStats:
+    """Counts of a move planner's torque checks.
+
+    Attributes:
+        checks: Postures whose torque need was computed.
+        exceeded: Of those, the ones above :attr:`MoveOptions.torque_share` (each ended an
+            IK candidate or skipped a shift posture).
+        seconds: Wall time they took [s].
+    """
+
+    checks: int = 0
+    exceeded: int = 0
+    seconds: float = 0.0
+
+    def add(self, exceeded: bool, seconds: float) -> TorqueCheckStats:
+        return TorqueCheckStats(self.checks + 1, self.exceeded + int(exceeded),
+                                self.seconds + seconds)
+
+    def __add__(self, other: TorqueCheckStats) -> TorqueCheckStats:
+        return TorqueCheckStats(self.checks + other.checks, self.exceeded + other.exceeded,
+                                self.seconds + other.seconds)
+
+
+@dataclass(frozen=True)
 class MoveFailure:
     """Why a move could not be made.
 
@@ -283,8 +307,7 @@ class MovePlanner:
 
         self._forward = np.asarray(LadderFrame.of(scene).forward, dtype=float)
         self._torque = None if self.options.torque_share is None else TorqueModel(scene)
-        self._torque_checks = 0
-        self._torque_seconds = 0.0
+        self._torque_stats = TorqueCheckStats()
         robot = scene.robot
         self._finger_index = {
             limb: np.array([robot.joint_q_index(j) for f in spec.fingers for j in f], dtype=int)
@@ -395,17 +418,17 @@ class MovePlanner:
             return None
         began = time.perf_counter()
         need = torque_need(self._torque, q, support.checked_contacts, support.effector_limits)
-        self._torque_checks += 1
-        self._torque_seconds += time.perf_counter() - began
-        return need if need.share > self.options.torque_share else None
+        exceeded = need.share > self.options.torque_share
+        self._torque_stats = self._torque_stats.add(exceeded, time.perf_counter() - began)
+        return need if exceeded else None
 
     @property
-    def torque_checks(self) -> tuple[int, float]:
-        """Torque needs computed so far, and the wall time they took [s] (the friction
-        reserve's attempts included)."""
-        planners = (self, *self._reserved)
-        return (sum(p._torque_checks for p in planners),
-                sum(p._torque_seconds for p in planners))
+    def torque_stats(self) -> TorqueCheckStats:
+        """The torque checks made so far (the friction reserve's attempts included)."""
+        total = TorqueCheckStats()
+        for planner in (self, *self._reserved):
+            total = total + planner._torque_stats
+        return total
 
     def _torque_failure(self, need: TorqueNeed, limb, source, target, step, where) -> _Failed:
         held = (f"needs {need.share:.2f} of {need.joint}'s torque limit" if need.joint

@@ -295,9 +295,12 @@ def test_a_move_beyond_the_joints_fails_and_names_the_joint(caged_scene, foot_mo
     assert found, failed.failure.reason
     assert float(found.group(1)) > share
     assert found.group(2) in TorqueModel(scene).joints
-    # without the check the same move is planned
-    assert MovePlanner(scene, MoveOptions(torque_share=None)).plan(
-        q, stance, "left_foot", OnRung(1)).success
+    stats = planner.torque_stats
+    assert stats.exceeded >= 1 and stats.checks >= stats.exceeded and stats.seconds > 0.0
+    # without the check the same move is planned, and no torque is computed
+    unchecked = MovePlanner(scene, MoveOptions(torque_share=None))
+    assert unchecked.plan(q, stance, "left_foot", OnRung(1)).success
+    assert unchecked.torque_stats.checks == 0
 
 
 @pytest.mark.slow

@@ -76,13 +76,14 @@ def _climb(overrides: list[str], goal: int, seed: int, out: str) -> dict:
         "planner = ClimbPlanner(scene, options, progress=progress)\n"
         "climb = planner.plan(goal)\n"
         "elapsed = time.perf_counter() - began\n"
-        "checks, check_time = planner.moves.torque_checks\n"
+        "stats = planner.moves.torque_stats\n"
         "plan = build_plan(scene, climb, scene_name='ladder_caged', overrides=overrides)\n"
         "save_plan(plan, out)\n"
         "report = validate_plan(plan, scene)\n"
         "torque = max((n.share for n in segment_torque_needs(plan, scene)), default=0.0)\n"
         "print(json.dumps({'success': climb.success, 'time': elapsed, 'moves': moves, "
-        "'torque_checks': checks, 'torque_time': check_time, 'torque_need': torque, "
+        "'torque_checks': stats.checks, 'torque_exceeded': stats.exceeded, "
+        "'torque_time': stats.seconds, 'torque_need': torque, "
         "'failure': climb.failure_text(), 'valid': report.valid, "
         "'waypoints': report.waypoints, 'violations': len(report.violations)}))\n"
     )
@@ -178,13 +179,14 @@ def micro(repeats: int = 300, rounds: int = ROUNDS) -> dict:
 
 
 def _torque_share(rows) -> str:
-    """The planner's torque checks in ``rows``: their count per climb and their share of the
-    planning time."""
+    """The planner's torque checks in ``rows``: their count per climb, how many found a posture
+    over the limit, and their share of the planning time."""
     spent = sum(r.get("time", 0.0) for r in rows)
     checks = sum(r.get("torque_checks", 0) for r in rows)
+    exceeded = sum(r.get("torque_exceeded", 0) for r in rows)
     if not rows or spent <= 0.0:
         return "-"
-    return (f"{checks / len(rows):.0f} a climb, "
+    return (f"{checks / len(rows):.0f} a climb ({exceeded} over the limit in all), "
             f"{sum(r.get('torque_time', 0.0) for r in rows) / spent:.1%} of the time")
 
 
