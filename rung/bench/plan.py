@@ -186,7 +186,7 @@ def _torque_share(rows) -> str:
     exceeded = sum(r.get("torque_exceeded", 0) for r in rows)
     if not rows or spent <= 0.0:
         return "-"
-    return (f"{checks / len(rows):.0f} a climb ({exceeded} over the limit in all), "
+    return (f"{checks / len(rows):.0f} a climb, {exceeded} over, "
             f"{sum(r.get('torque_time', 0.0) for r in rows) / spent:.1%} of the time")
 
 

@@ -21,7 +21,8 @@ def add_parser(subparsers) -> None:
             "Plan a climb: a contact sequence over stances (weighted A* over the gait's "
             "single-limb moves) and, for each move, OMPL constrained motions that keep the "
             "holds exact, every waypoint checked for joint limits, collisions, holds and "
-            "force-limited static stability. Writes plan.json (\"rung.plan/1\"). Exit 0 "
+            "force-limited static stability, and each move's three-point postures for the "
+            "joints' torques. Writes plan.json (\"rung.plan/1\"). Exit 0 "
             "with a full plan; 1 when a move could not be made (the plan so far is written "
             "and the failing move named); 2 on bad input; 3 on an internal failure."
         ),
