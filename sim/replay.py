@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.replay_timeline import Phase, Timeline, hold_name, plan_moves
+from sim.replay_timeline import FINAL_STANCE, Phase, Timeline, hold_name, plan_moves
 from sim.replay_verdicts import (
     FAILURE_KINDS,
     PHASES,
@@ -550,10 +550,15 @@ class _Runner:
 
             segment = self.plan.segments[knot[0]]
             waypoint = segment.waypoints[knot[1]]
+            contacts, limits = waypoint.contacts, segment.effector_limits
+            if knot == FINAL_STANCE:
+                # the last configuration's contacts with every limb of the final stance
+                stance = self._final_stance()
+                contacts = self.scene.contacts(waypoint.q[self.to_scene], stance)
+                limits = self.scene.contact_limits(contacts)
             loads: dict[str, np.ndarray] = {}
-            if waypoint.contacts:
-                contacts, limits = scale_limits(waypoint.contacts, segment.effector_limits,
-                                                finger=self.grip)
+            if contacts:
+                contacts, limits = scale_limits(contacts, limits, finger=self.grip)
                 try:
                     loads = limb_loads(contacts, waypoint.com, self.plan.mass, limits,
                                        self.limb_of_effector,
@@ -569,6 +574,18 @@ class _Runner:
                                 "waypoint %d; commanding gravity compensation only", *knot)
             self._loads[knot] = loads
         return self._loads[knot]
+
+    def _final_stance(self):
+        """The stance the plan ends in: the last segment's support and the holds it placed
+        limbs on."""
+        from planner.convert import scene_stance
+        from scenes import Stance
+
+        last = self.plan.segments[-1]
+        holds = dict(scene_stance(last.support).items())
+        if last.kind == "place":
+            holds.update(scene_stance(last.whitelist).items())
+        return Stance(**holds)
 
     # -- the loop --------------------------------------------------------------------------
 

@@ -33,6 +33,12 @@ class Phase:
     releasing: str | None = None
 
 
+#: The knot of the final stance: the plan's last configuration with every limb of the final
+#: stance holding, the limb the last segment placed included (its contacts come from the
+#: scene, as no plan waypoint has them).
+FINAL_STANCE = (-1, -1)
+
+
 def hold_name(scene, hold) -> str:
     return "ground" if hold.ground else scene.rung(hold.rung).name
 
@@ -180,9 +186,18 @@ class Timeline:
             if last_segment.kind == "place":
                 final_support[limb] = hold_name(scene, hold_)
         last = last_segment.waypoints[-1]
+        end = (len(segments) - 1, len(last_segment.waypoints) - 1)
+        if transfer > 0 and last_segment.kind == "place":
+            # the load moves onto the final stance, the placed limb included, as it does
+            # between any two supports (a place's own waypoints load only the support it
+            # kept: without this the placed limb carried nothing in the final hold)
+            begin = clock
+            hold(last.q, last.t, transfer, end, FINAL_STANCE)
+            phases.append(Phase("load", len(segments) - 1, begin, clock, final_support,
+                                dict(state)))
+            end = FINAL_STANCE
         begin = clock
-        hold(last.q, last.t, settings.final_hold,
-             (len(segments) - 1, len(last_segment.waypoints) - 1))
+        hold(last.q, last.t, settings.final_hold, end)
         phases.append(Phase("final", len(segments) - 1, begin, clock, final_support,
                              dict(state)))
         self.times = np.array(times)

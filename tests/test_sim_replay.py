@@ -29,7 +29,7 @@ from sim.replay import (
     predicted_ratios,
     replay,
 )
-from sim.replay_timeline import Phase, Timeline
+from sim.replay_timeline import FINAL_STANCE, Phase, Timeline
 from sim.replay_verdicts import ReplaySample
 from stability import Contact, evaluate
 
@@ -253,6 +253,34 @@ def test_force_control_moves_the_load_between_supports_in_a_pause(caged_scene):
         ReplaySettings(control="torque")
 
 
+def test_force_control_loads_the_final_stance_before_the_final_hold(caged_scene):
+    """A plan that ends in a place: with force control the load moves onto the final stance
+    (the placed hand included) over ``load_time`` before the final hold, and the final hold
+    commands the final stance's loads; position control holds at once."""
+    scene = caged_scene
+    plan = _hand_move_plan(scene, then_foot=False)
+    assert plan.segments[-1].kind == "place"
+    settings = ReplaySettings(finger_time=0.3, final_hold=0.5, control="force",
+                              load_time=0.4)
+    timeline = Timeline(scene, plan, settings)
+    names = [(p.name, p.segment) for p in timeline.phases]
+    assert names[-3:] == [("close", 2), ("load", 2), ("final", 2)]
+    load, final = timeline.phases[-2:]
+    assert load.end - load.start == pytest.approx(0.4)
+    assert final.end - final.start == pytest.approx(0.5)
+    final_stance = {"left_hand": "rung_5", "right_hand": "rung_4", "left_foot": "ground",
+                    "right_foot": "ground"}
+    assert load.support == final.support == final_stance
+    place_end = (2, len(plan.segments[2].waypoints) - 1)
+    first, second, weight = timeline.knot_weights(load.start + 0.1)
+    assert (first, second) == (place_end, FINAL_STANCE) and weight == pytest.approx(0.25)
+    assert timeline.knot_weights(final.start + 0.2)[:2] == (FINAL_STANCE, FINAL_STANCE)
+    position = Timeline(scene, plan, ReplaySettings(finger_time=0.3, final_hold=0.5,
+                                                    control="position"))
+    assert [p.name for p in position.phases][-2:] == ["close", "final"]
+    assert timeline.duration == pytest.approx(position.duration + 0.4)
+
+
 def _verdict(phase: Phase, touching: dict, away_since: dict, pad_errors: dict | None = None):
     """The replay's verdict rule (``_Runner._check``) on one synthetic sample at 1 s, every
     joint on the plan and every pad on its planned place unless ``pad_errors`` says [m]."""
@@ -462,6 +490,9 @@ def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     samples = result["samples"]
     assert samples[-1]["time"] >= foot_move.duration
     assert samples[-1]["touching"]["left_foot"] == ["rung_2"]
+    # in the final hold the placed foot carries its share of the final stance's load
+    weight = foot_move.mass * GRAVITY
+    assert samples[-1]["forces"]["left_foot"][0] >= 0.05 * weight
     _check_friction_columns(result, foot_move)
     assert plot.stat().st_size > 0
     frames = sum(1 for _ in imageio.get_reader(str(video)))
