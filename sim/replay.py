@@ -543,7 +543,8 @@ class _Runner:
         """Per limb: the wrench (force [N], moment about the world origin [N m]) the plan's
         contacts of waypoint ``knot`` should carry at the plan's CoM, shared as
         ``ReplaySettings.load_sharing`` says (:func:`sim.contact_loads.limb_loads`;
-        cached)."""
+        cached). For :data:`~sim.replay_timeline.FINAL_STANCE` the contacts are the scene's,
+        of the final stance at the plan's last configuration."""
         if knot not in self._loads:
             from sim.contact_loads import limb_loads
             from sim.limits import scale_limits
