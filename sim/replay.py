@@ -554,7 +554,10 @@ class _Runner:
             contacts, limits = waypoint.contacts, segment.effector_limits
             if knot == FINAL_STANCE:
                 # the last configuration's contacts with every limb of the final stance
-                stance = self._final_stance()
+                from planner import PlanStance
+                from planner.convert import scene_stance
+
+                stance = scene_stance(PlanStance(self.timeline.final_holds))
                 contacts = self.scene.contacts(waypoint.q[self.to_scene], stance)
                 limits = self.scene.contact_limits(contacts)
             loads: dict[str, np.ndarray] = {}
@@ -575,18 +578,6 @@ class _Runner:
                                 "waypoint %d; commanding gravity compensation only", *knot)
             self._loads[knot] = loads
         return self._loads[knot]
-
-    def _final_stance(self):
-        """The stance the plan ends in: the last segment's support and the holds it placed
-        limbs on."""
-        from planner.convert import scene_stance
-        from scenes import Stance
-
-        last = self.plan.segments[-1]
-        holds = dict(scene_stance(last.support).items())
-        if last.kind == "place":
-            holds.update(scene_stance(last.whitelist).items())
-        return Stance(**holds)
 
     # -- the loop --------------------------------------------------------------------------
 

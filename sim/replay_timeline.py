@@ -180,11 +180,13 @@ class Timeline:
                 self.grasp_q[limb].append((begin, grasp))
                 phases.append(Phase("close", index, begin, clock, support, dict(state)))
         last_segment = segments[-1]
-        final = last_segment.support
-        final_support = support_of(scene, final)
-        for limb, hold_ in last_segment.whitelist.items():
-            if last_segment.kind == "place":
-                final_support[limb] = hold_name(scene, hold_)
+        #: limb -> plan hold of the stance the plan ends in: the last segment's support and,
+        #: after a place, the placed limb on its new hold
+        self.final_holds = dict(last_segment.support.items())
+        if last_segment.kind == "place":
+            self.final_holds.update(last_segment.whitelist.items())
+        final_support = {limb: hold_name(scene, hold_)
+                         for limb, hold_ in self.final_holds.items()}
         last = last_segment.waypoints[-1]
         end = (len(segments) - 1, len(last_segment.waypoints) - 1)
         if transfer > 0 and last_segment.kind == "place":
