@@ -62,6 +62,7 @@ from stability.backend import DAQP_SOLVED, FEASIBILITY_TOLERANCE, INF, LinearPro
 from stability.contact_set import ContactSet
 from stability.errors import StabilityInputError
 from stability.pyramid import edge_circle, scaled_frames
+from stability.validation import whole
 
 logger = logging.getLogger(__name__)
 
@@ -90,6 +91,20 @@ BOUND_ROUNDING = 1e-12
 UNSUPPORTABLE_RATIO = 1e6
 #: Relative singular value below which Newton-Euler rows count as dependent.
 RANK_TOLERANCE = 1e-10
+#: Working sets a prepared problem keeps by default (:class:`_StartLibrary`): those of the
+#: most recent solves that needed more than :data:`START_ITERATIONS` daqp iterations.
+START_LIBRARY = 64
+#: A solve that needs more daqp iterations than this adds its final working set to the
+#: library (a start that nearly fitted adds nothing new).
+START_ITERATIONS = 4
+#: By default the library is kept only when the solver's problem has at least this many caps
+#: (a dual of 6 + this many variables). Measured, prepared solves of scattered loads with and
+#: without it in one process: 4 contacts 20.3 / 18.9 us, 8 contacts 27.1 / 27.0 us,
+#: 12 contacts 33.7 / 42.3 us, 20 contacts 51.6 / 82.4 us; below about 10 caps daqp's
+#: iterations are too cheap for the search to pay.
+START_LIBRARY_MIN_CAPS = 10
+#: Most working sets a problem may keep (each costs a row of ints per dual row and variable).
+MAX_WARM_STARTS = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,9 +164,14 @@ _NO_CAPS = np.zeros(0)
 _NO_CAPS.setflags(write=False)
 
 
+#: Whether a float is positive (``0.0 < x``), as a C-level predicate for ``filter``.
+_POSITIVE = (0.0).__lt__
+
+
 def _largest_error(values: list[float], target: list[float]) -> float:
-    """``max |values - target|``, or ``inf`` when any difference is not finite."""
-    errors = [abs(value - want) for value, want in zip(values, target, strict=True)]
+    """``max |values - target|`` over equally long lists, or ``inf`` when any difference is
+    not finite."""
+    errors = list(map(abs, map(operator.sub, values, target)))
     # (A sum of absolute values is finite exactly when every entry is.)
     return max(errors) if math.isfinite(sum(errors)) else math.inf
 
@@ -249,6 +269,58 @@ class _SharedWorkspaces(threading.local):
 _SHARED = _SharedWorkspaces()
 
 
+class _StartLibrary:
+    """Final working sets of a prepared problem's earlier solves, by their load's direction.
+
+    The dual's feasible set is the same for every load, and its optimum depends only on the
+    load's direction (the ratio scales with the load), so the working set of the solved load
+    nearest in direction is a good first guess for a new one. daqp starts from the working
+    set it is given and corrects it, so a poor guess costs iterations, never the answer.
+    Along a smooth sequence of loads the last solve is the nearest and daqp's own hot start
+    is kept; for scattered loads (a sampling planner's) the library cuts daqp's iterations
+    about threefold at 20 contacts (``rung bench stability``).
+
+    The dual's sense template is all zeros (no equality rows), so a working set is fully
+    described by its multipliers' signs.
+    """
+
+    def __init__(self, size: int, size_of_sense: int) -> None:
+        # Row 0: the last solve's unit direction (first, so that it wins ties); rows 1 ..
+        # size: the library's.
+        self._directions = np.zeros((size + 1, 6))
+        self._senses = np.zeros((size, size_of_sense), dtype=np.int32)
+        self.size = size
+        self._count = 0
+        self._next = 0
+
+    def start(self, b: np.ndarray) -> np.ndarray | None:
+        """The sense array (working set) to start the solve of load ``b`` from, or None to
+        keep daqp's own (the last solve's) when that is at least as near."""
+        if not self._count:
+            return None
+        best = int((self._directions @ b).argmax())  # largest |b| cos(angle)
+        return None if best == 0 else self._senses[best - 1]
+
+    def record(self, b: np.ndarray, norm: float, lam: np.ndarray, iterations: int) -> None:
+        """Remember the solve of load ``b`` (norm ``norm`` > 0) that ended with multipliers
+        ``lam`` after ``iterations``; only a solve that needed more than
+        :data:`START_ITERATIONS` adds its working set."""
+        last = self._directions[0]
+        np.multiply(b, 1.0 / norm, out=last)
+        if iterations <= START_ITERATIONS:
+            return
+        # The first entry fills every row (the library is never partly empty); later ones
+        # replace the oldest.
+        rows = slice(None) if not self._count else self._next
+        self._directions[1:][rows] = last
+        # sign s of each multiplier -> s (2 s - 1): 1 (active) for s = 1, 3 (active at the
+        # lower bound) for s = -1, 0 (inactive) for s = 0.
+        sign = np.sign(lam)
+        self._senses[rows] = sign * (2.0 * sign - 1.0)
+        self._next = (self._next + 1) % self.size
+        self._count += 1
+
+
 class ForceLimitedProblem:
     """The support problem of one contact set, set up once and solved for many wrenches.
 
@@ -259,24 +331,42 @@ class ForceLimitedProblem:
     wrench is in the cone of the contacts' pyramids, ``inf`` otherwise (internally each
     contact is bounded by the load, whatever its cap).
 
+    Scattered loads (a sampling planner's) start from the working set of the earlier load
+    nearest in direction instead, out of the last ``warm_starts`` that needed more than a few
+    iterations: the answers are the same (each passes the same checks), only faster.
+
     Args:
         contact_set: The stance's contacts.
         capped: Whether force limits apply (the ``lp`` method) or not (``cone``).
         load: The load's scale [N] (``m |g|``), which every row is divided by; default: the
             force of the first wrench solved (its moment over the contacts' spread when the
             force is zero).
+        warm_starts: How many earlier working sets to keep (0: only daqp's own start from the
+            last solve); default :data:`START_LIBRARY` when the solver keeps at least
+            :data:`START_LIBRARY_MIN_CAPS` caps, else 0.
     """
 
     #: Whether the daqp workspace is borrowed from the thread's shared ones (one-shot solves).
     _shared_workspace = False
 
     def __init__(
-        self, contact_set: ContactSet, *, capped: bool = True, load: float | None = None
+        self,
+        contact_set: ContactSet,
+        *,
+        capped: bool = True,
+        load: float | None = None,
+        warm_starts: int | None = None,
     ) -> None:
         self.contact_set = contact_set
         self.capped = capped
+        if warm_starts is not None:
+            warm_starts = whole("warm_starts", warm_starts, minimum=0, maximum=MAX_WARM_STARTS)
+        self._warm_starts = warm_starts
         #: Solves answered by HiGHS rather than by the fast path.
         self.fallbacks = 0
+        #: daqp iterations of every solve so far (a measure of the work that does not depend
+        #: on the machine's speed).
+        self.iterations = 0
         cs = contact_set
         n, r = len(cs.contacts), cs.edges
         levers = cs.positions - cs.reference  # (n, 3) [m]
@@ -308,11 +398,17 @@ class ForceLimitedProblem:
             self._effector_membership = self._per_effector @ self._membership
         self._load: float | None = None
         self._model = None
+        self._starts: _StartLibrary | None = None
         self._repair_cache: np.ndarray | None = None
         if load is not None:
             self._prepare(float(load))
 
     # -- set-up ----------------------------------------------------------------------------
+
+    @property
+    def warm_starts(self) -> int:
+        """How many earlier working sets the problem keeps (0: none; see the class)."""
+        return 0 if self._starts is None else self._starts.size
 
     @property
     def load(self) -> float | None:
@@ -344,10 +440,16 @@ class ForceLimitedProblem:
         self._cost = np.zeros(n_dual)
         self._cost_head = self._cost[:6]
         budget = n_dual > 6
+        self._starts = None
         if self._shared_workspace:
             self._model = _SHARED.model(n_dual, A, self._cost, budget)
         else:
             self._model = _new_dual_model(n_dual, A, self._cost, budget)
+            size = self._warm_starts
+            if size is None:
+                size = START_LIBRARY if n_dual - 6 >= START_LIBRARY_MIN_CAPS else 0
+            if self._model is not None and size:
+                self._starts = _StartLibrary(size, n_dual + len(A))
 
     def _dual_rows(self, load: float, shares: np.ndarray) -> np.ndarray:
         """The dual's rows ``(m + 1, 6 + k)``: ``G_k . y - sum_caps coef z_cap <= 0`` per edge,
@@ -483,15 +585,27 @@ class ForceLimitedProblem:
         if self._model is None:
             return self._exact(b)
         np.negative(b, out=self._cost_head)
-        self._model.update(f=self._cost)
+        starts = self._starts
+        start = None if starts is None else starts.start(b)
+        if start is None:
+            self._model.update(f=self._cost)
+        else:
+            self._model.update(f=self._cost, sense=start)
         x, _, flag, info = self._model.solve()
         if flag not in DAQP_SOLVED:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
             return self._exact(b)
-        u = np.maximum(info["lam"][self._n_dual : self._n_dual + self._n_edges], 0.0)
+        lam = info["lam"]
+        target = b.tolist()
+        iterations = info["iterations"]
+        self.iterations += iterations
+        if starts is not None:
+            norm = math.hypot(*target)
+            if norm > 0.0:
+                starts.record(b, norm, lam, iterations)
+        u = np.maximum(lam[self._n_dual : self._n_dual + self._n_edges], 0.0)
         values = self._checks @ u
         checked = values[: 6 + self._n_caps].tolist()  # Newton-Euler rows, then cap shares
-        target = b.tolist()
         residual = _largest_error(checked[:6], target)
         if residual <= FEASIBILITY_TOLERANCE:
             forces = values[6 + self._n_caps :].reshape(-1, 3)
@@ -554,8 +668,8 @@ class ForceLimitedProblem:
         if not tight:
             if self._repair_weight is None:
                 return 0.0
-            total = sum(v for v in dual[6:] if v > 0.0)
-            worst = float(np.maximum.reduce(deficit))
+            total = sum(filter(_POSITIVE, dual[6:]))
+            worst = float(deficit.max())
             if worst > 0.0:
                 total += worst * self._repair_weight
             elif not worst <= 0.0:  # NaN: no certificate

@@ -316,6 +316,82 @@ def test_batch_solve_matches_single_solves():
             assert answer.strength_ratio == pytest.approx(expected, rel=1e-5)
 
 
+# --- warm starts: the library of earlier working sets ----------------------------------------
+
+
+def scattered_loads(count, seed=0):
+    """A 20-contact ladder stance and CoMs scattered in front of it (a sampling planner's
+    loads)."""
+    from stability.examples import ladder_stance
+
+    contacts = ladder_stance(5, mass=MASS, hand_limit=120.0)
+    rng = np.random.default_rng(seed)
+    coms = np.column_stack([rng.uniform(-0.45, 0.0, count), rng.uniform(-0.1, 0.1, count),
+                            rng.uniform(0.5, 1.0, count)])
+    return contacts, coms
+
+
+def test_warm_starts_give_the_exact_answers_of_scattered_loads():
+    contacts, coms = scattered_loads(120)
+    contact_set = ContactSet.build(contacts)
+    problem = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY)
+    assert problem.warm_starts == lp_module.START_LIBRARY  # 20 caps: kept by default
+    for com in coms:
+        wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
+        answer = problem.solve(wrench)
+        expected = reference_ratio(contacts, com, MASS)
+        if np.isinf(expected):
+            assert answer.strength_ratio == np.inf
+        else:
+            assert answer.strength_ratio == pytest.approx(expected, rel=1e-5)
+            assert answer.lower_bound <= expected * (1 + 1e-9)
+
+
+def test_warm_starts_cut_the_iterations_of_scattered_loads():
+    """The same loads, in the same order, with and without the library: the answers agree
+    and the library needs at most 60 % of daqp's iterations (measured: 49 %)."""
+    contacts, coms = scattered_loads(300, seed=1)
+    contact_set = ContactSet.build(contacts)
+    wrenches = [-disturbance_wrench(c, MASS, reference=contact_set.reference) for c in coms]
+    with_library = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY)
+    without = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY, warm_starts=0)
+    assert without.warm_starts == 0
+    for wrench in wrenches:
+        a, b = with_library.solve(wrench), without.solve(wrench)
+        assert a.strength_ratio == pytest.approx(b.strength_ratio, rel=2e-5)
+        assert (a.strength_ratio <= 1.0) == (b.strength_ratio <= 1.0)
+    assert with_library.iterations <= 0.6 * without.iterations
+
+
+def test_the_library_starts_from_the_nearest_earlier_direction():
+    library = lp_module._StartLibrary(4, 5)
+    assert library.start(np.ones(6)) is None  # empty: daqp's own start
+    x, y = np.eye(6)[0], np.eye(6)[1]
+    library.record(3.0 * x, 3.0, np.array([0.5, -0.2, 0.0, 0.0, 1e-3]), iterations=9)
+    library.record(2.0 * y, 2.0, np.array([0.0, 0.0, -1.0, 0.7, 0.0]), iterations=9)
+    # Multipliers > 0: active (1); < 0: active at the lower bound (3); 0: inactive.
+    np.testing.assert_array_equal(library.start(x + 0.1 * y), [1, 3, 0, 0, 1])
+    assert library.start(y + 0.1 * x) is None  # the last solve is the nearest: daqp's own
+    library.record(5.0 * x, 5.0, np.zeros(5), iterations=lp_module.START_ITERATIONS)
+    # A solve that needed few iterations is not kept, but it is the last one now.
+    assert library.start(x) is None
+    np.testing.assert_array_equal(library.start(y + 0.2 * x), [0, 0, 3, 1, 0])
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, True, "64", lp_module.MAX_WARM_STARTS + 1])
+def test_bad_warm_starts_are_refused(value):
+    contact_set = ContactSet.build(scattered_loads(1)[0])
+    with pytest.raises(StabilityInputError, match="warm_starts"):
+        ForceLimitedProblem(contact_set, warm_starts=value)
+
+
+def test_few_caps_keep_only_daqps_own_start():
+    contact_set = ContactSet.build(balanced_stance(np.random.default_rng(3), 4)[0])
+    assert ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY).warm_starts == 0
+    assert ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY,
+                               warm_starts=8).warm_starts == 8
+
+
 # --- pyramids and friction -------------------------------------------------------------------
 
 

@@ -6,7 +6,10 @@ times ``scipy.optimize.linprog`` (HiGHS) on the identical LP as the baseline, th
 for one stance and many loads, the prepared solve along a smooth CoM path (successive loads,
 as a planner's, where each solve starts from the last one's working set), and the CoM
 region's build time and batch ``contains`` throughput; it ends with the targets and whether
-this run met them. Each time is the median over the queries, measured in
+this run met them. Prepared solves of scattered loads are timed with and without the
+problem's warm starts (its library of earlier working sets), with daqp's iterations per solve,
+a measure of the work that does not depend on the machine's speed; each round is a new problem
+and new CoMs. Each time is the median over the queries, measured in
 :data:`ROUNDS` rounds, the lowest round reported (as ``timeit`` does: the machine's other
 load only ever adds time), the baseline included. Progress goes to stderr.
 """
@@ -84,6 +87,22 @@ def _median_time(function, inputs, rounds: int = ROUNDS) -> float:
     return min(medians)
 
 
+def _prepared_time(contact_set: ContactSet, repeats: int, warm_starts: int | None = None):
+    """Prepared solves of scattered loads: ``(time [s], daqp iterations per solve, working
+    sets kept)``, the lowest of :data:`ROUNDS` medians and the mean over all rounds. Each
+    round is a new problem and new seeded CoMs, so a round's warm starts come only from its
+    own earlier loads, never from the same load seen in an earlier round."""
+    medians, iterations = [], 0
+    for round_ in range(ROUNDS):
+        problem = ForceLimitedProblem(contact_set, load=MASS * STANDARD_GRAVITY,
+                                      warm_starts=warm_starts)
+        wrenches = [-disturbance_wrench(c, MASS, reference=contact_set.reference)
+                    for c in _coms(repeats, seed=100 + round_)]
+        medians.append(_median_time(problem.solve, wrenches, rounds=1))
+        iterations += problem.iterations
+    return min(medians), iterations / (ROUNDS * repeats), problem.warm_starts
+
+
 def _format(seconds: float | None) -> str:
     if seconds is None:
         return "refused"
@@ -117,6 +136,11 @@ def run(*, repeats: int) -> None:
     for column in ("contacts", "LPs", "vertices", "build", "contains [CoMs/s]"):
         region_table.add_column(escape(column), justify="right")
 
+    warm_table = Table(title="prepared solves of scattered loads: warm starts from earlier "
+                             "working sets")
+    for column in ("contacts", "working sets kept", "time", "daqp iterations",
+                   "time without", "daqp iterations without"):
+        warm_table.add_column(column, justify="right")
     measured: dict[tuple[int, str], float] = {}
     rates = {}
     load_before = os.getloadavg()[0]
@@ -131,7 +155,11 @@ def run(*, repeats: int) -> None:
             [-disturbance_wrench(c, MASS, reference=contact_set.reference) for c in coms]
         )
         one_shot = _median_time(lambda c, s=contacts: evaluate(s, c, MASS), coms)
-        prepared = _median_time(problem.solve, wrenches)
+        prepared, iterations, kept = _prepared_time(contact_set, repeats)
+        cold, cold_iterations, _ = _prepared_time(contact_set, repeats, warm_starts=0)
+        warm_table.add_row(str(n), str(kept),
+                           _format(prepared), f"{iterations:.1f}", _format(cold),
+                           f"{cold_iterations:.1f}")
         path_wrenches = np.array(
             [-disturbance_wrench(c, MASS, reference=contact_set.reference)
              for c in _path(repeats)]
@@ -200,12 +228,15 @@ def run(*, repeats: int) -> None:
         targets.add_row("CoMRegion.contains", str(n), f">= {CONTAINS_TARGET:.0e}/s",
                         f"{rate:.2e}/s", "yes" if rate >= CONTAINS_TARGET else "NO")
     console.print(table)
+    console.print(warm_table)
     console.print(region_table)
     console.print(targets)
     console.print(
         "'prepared' reuses one ForceLimitedProblem per stance, as a planner does, over the "
-        "random CoMs; 'prepared, path' solves loads along a smooth CoM path in order, each "
-        "solve starting from the last one's working set; 'batch' is "
+        "random CoMs (each round a new problem and new CoMs; 'without': warm_starts=0, "
+        "daqp's own start from the last solve only); 'prepared, path' solves loads along a "
+        "smooth CoM path in order, each solve starting from the last one's working set; "
+        "'batch' is "
         "ForceLimitedProblem.solve_many over all the CoMs, set-up included, divided by their "
         "number; 'HiGHS answers' is the share of lp answers decided by the exact LP (ratios "
         "near 1, or bounds the check did not accept). Each time is the lowest of "
