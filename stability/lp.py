@@ -348,6 +348,8 @@ class ForceLimitedProblem:
 
     #: Whether the daqp workspace is borrowed from the thread's shared ones (one-shot solves).
     _shared_workspace = False
+    #: Whether that workspace is still to be borrowed (at the first solve).
+    _borrowing = False
 
     def __init__(
         self,
@@ -441,8 +443,9 @@ class ForceLimitedProblem:
         self._cost_head = self._cost[:6]
         budget = n_dual > 6
         self._starts = None
-        if self._shared_workspace:
-            self._model = _SHARED.model(n_dual, A, self._cost, budget)
+        if self._shared_workspace:  # borrowed at the solve, with its cost in one update
+            self._model = None
+            self._borrowing = True
         else:
             self._model = _new_dual_model(n_dual, A, self._cost, budget)
             size = self._warm_starts
@@ -582,15 +585,23 @@ class ForceLimitedProblem:
         return self._solve_scaled(self._scaled(wrench))
 
     def _solve_scaled(self, b: np.ndarray) -> Support:
-        if self._model is None:
-            return self._exact(b)
-        np.negative(b, out=self._cost_head)
         starts = self._starts
-        start = None if starts is None else starts.start(b)
-        if start is None:
-            self._model.update(f=self._cost)
+        if self._borrowing:
+            self._borrowing = False
+            np.negative(b, out=self._cost_head)
+            self._model = _SHARED.model(self._n_dual, self._dual_A, self._cost,
+                                        self._n_dual > 6)
+            if self._model is None:
+                return self._exact(b)
+        elif self._model is None:
+            return self._exact(b)
         else:
-            self._model.update(f=self._cost, sense=start)
+            np.negative(b, out=self._cost_head)
+            start = None if starts is None else starts.start(b)
+            if start is None:
+                self._model.update(f=self._cost)
+            else:
+                self._model.update(f=self._cost, sense=start)
         x, _, flag, info = self._model.solve()
         if flag not in DAQP_SOLVED:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
