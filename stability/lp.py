@@ -755,12 +755,49 @@ class _OneShotProblem(ForceLimitedProblem):
     _shared_workspace = True
 
 
+class _RecentSetUps(threading.local):
+    """Per thread, the set-ups (rows, checks, scales) of the last few one-shot problems, by
+    the exact values of their contacts, caps, pyramid, method and load. A planner that calls
+    :func:`stability.evaluate` for many states of one stance sends the same contacts every
+    time with only the load changed; the set-up is a pure function of that key, and each solve
+    borrows a workspace whose rows, cost and working set are all replaced, so an answer is
+    the same whether its set-up was reused or not (tested)."""
+
+    #: Set-ups kept per thread.
+    LIMIT = 8
+
+    def __init__(self) -> None:
+        self.problems: dict[tuple, _OneShotProblem] = {}
+
+    def problem(self, contact_set: ContactSet, capped: bool, load: float | None):
+        cs = contact_set
+        key = (cs.positions.tobytes(), cs.normals.tobytes(), cs.mu.tobytes(),
+               cs.max_force.tobytes(), cs.effector_index.tobytes(),
+               tuple(cs.effector_limits.items()), cs.edges, capped, load)
+        problem = self.problems.get(key)
+        if problem is None or load is None:
+            problem = _OneShotProblem(contact_set, capped=capped, load=load)
+            if load is not None:  # (without a load the scale comes from the wrench)
+                if len(self.problems) >= self.LIMIT:
+                    del self.problems[next(iter(self.problems))]  # the oldest
+                self.problems[key] = problem
+        else:
+            problem._borrowing = True  # a new solve: borrow a workspace afresh
+        return problem
+
+
+_RECENT = _RecentSetUps()
+
+
 def solve_once(contact_set: ContactSet, wrench, *, capped: bool = True,
                load: float | None = None) -> Support:
     """:meth:`ForceLimitedProblem.solve` for a single wrench, without a workspace of its own
-    (the one-shot path of :func:`stability.evaluate`); same checks, same answer."""
-    problem = _OneShotProblem(contact_set, capped=capped, load=load)
+    (the one-shot path of :func:`stability.evaluate`); same checks, same answer. The set-up
+    of a recent call with the same contacts, caps and load is reused
+    (:class:`_RecentSetUps`)."""
+    problem = _RECENT.problem(contact_set, capped, load)
+    fallbacks = problem.fallbacks
     answer = problem.solve(wrench)
-    if problem.fallbacks and problem._model is not None:
+    if problem.fallbacks > fallbacks and problem._model is not None:
         _SHARED.discard(problem._model)  # it ended undecided: the next one starts afresh
     return answer

@@ -177,6 +177,52 @@ def test_one_shot_workspace_solves_as_a_new_one(capped):
         assert _same(own, once)
 
 
+@pytest.mark.parametrize("capped", [True, False])
+def test_a_reused_one_shot_set_up_answers_as_a_new_one(capped):
+    """Many loads on one stance, as a planner's states: the set-up is built once and reused,
+    and every answer is the answer of a set-up built afresh for it."""
+    rng = np.random.default_rng(21)
+    for n in (4, 12):
+        contacts, com = balanced_stance(rng, n, n_effectors=2)
+        wrenches = [-disturbance_wrench(np.asarray(com) + rng.normal(scale=0.05, size=3),
+                                        MASS, reference=ContactSet.build(contacts).reference)
+                    for _ in range(15)]
+        lp_module._RECENT.problems.clear()
+        reused = [lp_module.solve_once(ContactSet.build(contacts), w, capped=capped, load=LOAD)
+                  for w in wrenches]
+        assert len(lp_module._RECENT.problems) == 1  # one set-up for every load
+        for wrench, answer in zip(wrenches, reused, strict=True):
+            lp_module._RECENT.problems.clear()
+            fresh = lp_module.solve_once(ContactSet.build(contacts), wrench, capped=capped,
+                                         load=LOAD)
+            assert _same(answer, fresh)
+
+
+def test_one_shot_set_ups_are_kept_by_exact_values():
+    """A contact moved by one unit in the last place, another load scale or method, or
+    another cap is a new set-up; the set-ups kept are bounded."""
+    contacts, com = balanced_stance(np.random.default_rng(4), 5)
+    contact_set = ContactSet.build(contacts)
+    wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
+    lp_module._RECENT.problems.clear()
+    first = lp_module.solve_once(contact_set, wrench, load=LOAD)
+    moved = list(contacts)
+    c = moved[0]
+    moved[0] = Contact(np.nextafter(c.position, np.inf), c.normal, c.mu, c.max_force,
+                       c.effector)
+    lp_module.solve_once(ContactSet.build(moved), wrench, load=LOAD)
+    lp_module.solve_once(contact_set, wrench, load=2 * LOAD)
+    lp_module.solve_once(contact_set, wrench, capped=False, load=LOAD)
+    recapped = [Contact(c.position, c.normal, c.mu, c.max_force * 2, c.effector)
+                for c in contacts]
+    lp_module.solve_once(ContactSet.build(recapped), wrench, load=LOAD)
+    assert len(lp_module._RECENT.problems) == 5
+    assert _same(lp_module.solve_once(contact_set, wrench, load=LOAD), first)
+    for scale in np.linspace(1.1, 2.0, 2 * lp_module._RecentSetUps.LIMIT):
+        lp_module.solve_once(contact_set, wrench, load=scale * LOAD)
+    assert len(lp_module._RECENT.problems) == lp_module._RecentSetUps.LIMIT
+
+
 def test_one_shot_workspaces_are_per_thread():
     cases = _wrench_cases(6, 30)
     expected = [ForceLimitedProblem(cs, load=LOAD).solve(w) for cs, w in cases]
