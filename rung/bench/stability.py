@@ -27,6 +27,7 @@ from rich.table import Table
 
 from stability import (
     STANDARD_GRAVITY,
+    Contact,
     ContactSet,
     ForceLimitedProblem,
     TooManyVerticesError,
@@ -49,6 +50,8 @@ ROUNDS = 3
 TARGETS = (
     ("one-shot evaluate(method='lp')", 4, "one_shot", 60e-6),
     ("one-shot evaluate(method='lp')", 20, "one_shot", 200e-6),
+    ("one-shot, new contacts every call", 4, "one_shot_new", 60e-6),
+    ("one-shot, new contacts every call", 20, "one_shot_new", 200e-6),
     ("prepared ForceLimitedProblem.solve", 4, "prepared", 20e-6),
     ("prepared ForceLimitedProblem.solve", 20, "prepared", 60e-6),
     ("CoM region build", 20, "region_build", 30e-3),
@@ -103,6 +106,22 @@ def _prepared_time(contact_set: ContactSet, repeats: int, warm_starts: int | Non
     return min(medians), iterations / (ROUNDS * repeats), problem.warm_starts
 
 
+def _reference_time() -> float:
+    """Wall time of a fixed pure-Python loop [s]: the machine's speed at the moment, to read
+    the table's times against (a shared host's speed changes by up to 2x)."""
+    start = time.perf_counter()
+    total = 0.0
+    for k in range(1_000_000):
+        total += k * 0.5
+    return time.perf_counter() - start
+
+
+def _moved(contacts: list[Contact], dy: float) -> list[Contact]:
+    """``contacts`` moved by ``dy`` [m] along the rungs (world y)."""
+    return [Contact(c.position + np.array([0.0, dy, 0.0]), c.normal, c.mu, c.max_force,
+                    c.effector) for c in contacts]
+
+
 def _format(seconds: float | None) -> str:
     if seconds is None:
         return "refused"
@@ -120,6 +139,7 @@ def run(*, repeats: int) -> None:
     columns = [
         "contacts",
         "lp (evaluate)",
+        "lp (evaluate, new contacts)",
         "lp (prepared)",
         "lp (prepared, path)",
         "lp (batch, mean per load)",
@@ -144,6 +164,7 @@ def run(*, repeats: int) -> None:
     measured: dict[tuple[int, str], float] = {}
     rates = {}
     load_before = os.getloadavg()[0]
+    speed_before = _reference_time()
     for per_limb in CONTACTS_PER_LIMB:
         contacts = ladder_stance(per_limb, mass=MASS, hand_limit=HAND_LIMIT)
         n = len(contacts)
@@ -155,6 +176,10 @@ def run(*, repeats: int) -> None:
             [-disturbance_wrench(c, MASS, reference=contact_set.reference) for c in coms]
         )
         one_shot = _median_time(lambda c, s=contacts: evaluate(s, c, MASS), coms)
+        # Each query's contacts moved along the rungs by its own few micrometres: no set-up
+        # can be reused (built before the timing).
+        moved = [(_moved(contacts, 1e-6 * (k + 1)), c) for k, c in enumerate(coms)]
+        one_shot_new = _median_time(lambda pair: evaluate(pair[0], pair[1], MASS), moved)
         prepared, iterations, kept = _prepared_time(contact_set, repeats)
         cold, cold_iterations, _ = _prepared_time(contact_set, repeats, warm_starts=0)
         warm_table.add_row(str(n), str(kept),
@@ -190,6 +215,7 @@ def run(*, repeats: int) -> None:
         table.add_row(
             str(n),
             _format(one_shot),
+            _format(one_shot_new),
             _format(prepared),
             _format(along),
             _format(batch),
@@ -213,7 +239,8 @@ def run(*, repeats: int) -> None:
             _format(region.build_time),
             f"{rate:.2e}",
         )
-        measured.update({(n, "one_shot"): one_shot, (n, "prepared"): prepared,
+        measured.update({(n, "one_shot"): one_shot, (n, "one_shot_new"): one_shot_new,
+                         (n, "prepared"): prepared,
                          (n, "region_build"): region.build_time})
         rates[n] = rate
 
@@ -232,15 +259,19 @@ def run(*, repeats: int) -> None:
     console.print(region_table)
     console.print(targets)
     console.print(
-        "'prepared' reuses one ForceLimitedProblem per stance, as a planner does, over the "
-        "random CoMs (each round a new problem and new CoMs; 'without': warm_starts=0, "
+        "'evaluate' calls the one-shot API with the stance's contacts and a new CoM each time "
+        "(its set-up is reused from the last call, as for a planner's states of one stance); "
+        "'new contacts' moves every query's contacts by a few micrometres, so nothing is "
+        "reused; 'prepared' reuses one ForceLimitedProblem per stance, as a planner does, over "
+        "the random CoMs (each round a new problem and new CoMs; 'without': warm_starts=0, "
         "daqp's own start from the last solve only); 'prepared, path' solves loads along a "
         "smooth CoM path in order, each solve starting from the last one's working set; "
-        "'batch' is "
-        "ForceLimitedProblem.solve_many over all the CoMs, set-up included, divided by their "
-        "number; 'HiGHS answers' is the share of lp answers decided by the exact LP (ratios "
-        "near 1, or bounds the check did not accept). Each time is the lowest of "
+        "'batch' is ForceLimitedProblem.solve_many over all the CoMs, set-up included, divided "
+        "by their number; 'HiGHS answers' is the share of lp answers decided by the exact LP "
+        "(ratios near 1, or bounds the check did not accept). Each time is the lowest of "
         f"{ROUNDS} rounds' medians (the path: one round). Load average of the machine "
         f"(1 min): {load_before:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
-        f"{os.cpu_count()} cores; timings vary by up to 2x with load."
+        f"{os.cpu_count()} cores; timings vary by up to 2x with load. Machine speed: a fixed "
+        f"Python loop took {speed_before * 1e3:.0f} ms at the start and "
+        f"{_reference_time() * 1e3:.0f} ms at the end (lower is faster)."
     )
