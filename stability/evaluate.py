@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import operator
+import threading
 import time
 from collections.abc import Mapping, Sequence
 
@@ -64,9 +66,7 @@ def evaluate(
         TooManyVerticesError: ``minkowski`` would exceed ``max_vertices``.
     """
     chosen = get_method(method)
-    contact_set = ContactSet.build(
-        contacts, effector_limits, edges, allow_unused_limits=allow_unused_limits
-    )
+    contact_set = _LAST.contact_set(contacts, effector_limits, edges, allow_unused_limits)
     com = point("com", com)
     mass = robot_mass("mass", mass)
     g = gravity_values(gravity)
@@ -84,6 +84,35 @@ def evaluate(
     support = chosen.solve(contact_set, wrench, options)
     elapsed = time.perf_counter() - start
     return verdict_of(support, chosen.name, contact_set, wrench, elapsed)
+
+
+class _LastContactSet(threading.local):
+    """Per thread, the contact set of the last call, returned again for the same
+    :class:`Contact` objects (contacts are immutable) with equal limits and pyramid: a planner
+    checking many states of one stance passes the same contacts every time."""
+
+    def __init__(self) -> None:
+        self.key: tuple | None = None
+        self.value: ContactSet | None = None
+
+    def contact_set(self, contacts, effector_limits, edges, allow_unused: bool) -> ContactSet:
+        key = self.key
+        if (key is not None and isinstance(contacts, (list, tuple))
+                and len(contacts) == len(key[0]) and all(map(operator.is_, contacts, key[0]))
+                and (type(edges), edges, allow_unused) == key[2]
+                and (effector_limits is None if key[1] is None
+                     else isinstance(effector_limits, Mapping)
+                     and dict(effector_limits) == key[1])):
+            return self.value
+        contact_set = ContactSet.build(contacts, effector_limits, edges,
+                                       allow_unused_limits=allow_unused)
+        limits = None if effector_limits is None else dict(effector_limits)
+        self.key = (contact_set.contacts, limits, (type(edges), edges, allow_unused))
+        self.value = contact_set
+        return contact_set
+
+
+_LAST = _LastContactSet()
 
 
 def verdict_of(

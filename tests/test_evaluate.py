@@ -1,5 +1,7 @@
 """The estimators against analytic answers and against independent LPs (scipy/HiGHS)."""
 
+import importlib
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -9,6 +11,7 @@ from stability import (
     ContactSet,
     StabilityInputError,
     TooManyVerticesError,
+    UnknownEffectorError,
     UnknownMethodError,
     disturbance_wrench,
     evaluate,
@@ -331,3 +334,43 @@ def test_contact_set_reference_is_the_mean_contact():
     contacts = ladder_stance(1)
     contact_set = ContactSet.build(contacts)
     np.testing.assert_allclose(contact_set.reference, np.mean([c.position for c in contacts], 0))
+
+
+# --- the last call's contact set, reused for the same contacts ------------------------------
+
+
+def test_the_same_contacts_reuse_the_last_contact_set_and_answer_as_new():
+    evaluate_module = importlib.import_module("stability.evaluate")  # (the package's
+    # ``evaluate`` attribute is the function)
+    contacts = ladder_stance(2, mass=48.0, hand_limit=150.0)
+    com = [-0.2, 0.0, 0.7]
+    first = evaluate(contacts, com, 48.0)
+    kept = evaluate_module._LAST.value
+    again = evaluate(contacts, com, 48.0)
+    assert evaluate_module._LAST.value is kept  # not built again
+    assert again.strength_ratio == first.strength_ratio
+    np.testing.assert_array_equal(again.forces, first.forces)
+    # A contact replaced in the same list is seen: the answer is that of the new stance.
+    weaker = [Contact(c.position, c.normal, c.mu, c.max_force / 4, c.effector)
+              if c.effector.endswith("hand") else c for c in contacts]
+    contacts[:] = weaker
+    changed = evaluate(contacts, com, 48.0)
+    assert evaluate_module._LAST.value is not kept
+    evaluate_module._LAST.key = None
+    assert changed.strength_ratio == evaluate(list(weaker), com, 48.0).strength_ratio
+    assert changed.strength_ratio > first.strength_ratio
+
+
+def test_reused_contacts_still_check_limits_and_edges():
+    contacts = ladder_stance(1, mass=48.0)
+    evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits={"left_hand": 100.0})
+    with pytest.raises(UnknownEffectorError, match="left_hnad"):
+        evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits={"left_hnad": 100.0})
+    evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, edges=4)
+    with pytest.raises(StabilityInputError, match="edges"):
+        evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, edges=4.0)
+    limits = {"left_hand": 100.0}
+    capped = evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits=limits)
+    limits["left_hand"] = 10.0  # the caller's mapping changed in place: seen
+    tighter = evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits=limits)
+    assert tighter.strength_ratio > capped.strength_ratio
