@@ -9,7 +9,8 @@ leaves). Run it::
 
     .venv/bin/python examples/ompl_validity_checker.py
 
-It prints the path's length and the validity of every state on it, re-checked densely.
+It prints the path's length and the validity of every state on it, re-checked densely at margin
+0 (a plan with a state that fails the re-check is planned again, up to three times).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from planner.layout import StateLayout
 from planner.validity import ValidityChecker, ompl_validity_checker
 from scenes import Scene
 
+#: Plans tried before giving up on one whose dense path passes the margin-0 re-check.
+ATTEMPTS = 3
 ARM = ("right_shoulder_pitch", "right_shoulder_roll", "right_shoulder_yaw", "right_elbow",
        "right_wrist_yaw", "right_wrist_pitch", "right_wrist_roll")
 
@@ -60,18 +63,28 @@ def main(time_limit: float = 5.0) -> dict:
     layout.write(goal_x, goal)
     setup.setStartAndGoalStates(start, goal)
     setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    solved = setup.solve(time_limit)
-    if not setup.haveExactSolutionPath():
-        raise SystemExit(f"no path: {solved.asString()}")
-    setup.simplifySolution(1.0)
-    path = setup.getSolutionPath()
-    path.interpolate(200)
-    states = [layout.to_configuration(path.getState(i)) for i in range(path.getStateCount())]
-    # independent re-check at margin 0 of every state on the dense path
+    # The independent re-check at margin 0 of every state on the dense path. OMPL checks a
+    # motion only at points 1 % of the space's extent apart (here about 0.1 rad, over which
+    # the fingers sweep centimetres), so the checker's margin makes a collision between them
+    # unlikely, not impossible: a path with a state that fails the re-check is planned again.
     strict = ValidityChecker(scene, support, reference=start_q, whitelist=touching)
-    invalid = [i for i, q in enumerate(states) if strict.explain(q) is not None]
+    rejected = 0
+    for _ in range(ATTEMPTS):
+        setup.clear()
+        solved = setup.solve(time_limit)
+        if not setup.haveExactSolutionPath():
+            raise SystemExit(f"no path: {solved.asString()}")
+        setup.simplifySolution(1.0)
+        path = setup.getSolutionPath()
+        path.interpolate(200)
+        states = [layout.to_configuration(path.getState(i))
+                  for i in range(path.getStateCount())]
+        invalid = [i for i, q in enumerate(states) if strict.explain(q) is not None]
+        if not invalid:
+            break
+        rejected += 1
     result = {"states": len(states), "length": float(path.length()), "invalid": invalid,
-              "min_clearance": min(strict.clearance(q) for q in states)}
+              "rejected": rejected, "min_clearance": min(strict.clearance(q) for q in states)}
     return result
 
 
@@ -79,4 +92,5 @@ if __name__ == "__main__":
     summary = main()
     print(f"{summary['states']} states, path length {summary['length']:.3f} rad, "
           f"{len(summary['invalid'])} invalid, clearance >= "
-          f"{1000 * summary['min_clearance']:.1f} mm")
+          f"{1000 * summary['min_clearance']:.1f} mm ({summary['rejected']} earlier plans "
+          "rejected by the re-check)")
