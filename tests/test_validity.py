@@ -195,8 +195,7 @@ def test_ompl_example_runs():
     """examples/ompl_validity_checker.py plans someone else's OMPL problem with the checker,
     and every state of its dense path passes an independent margin-0 re-check (OMPL checks
     motions at points about 0.1 rad apart, so about one plan in forty (3 of about 125 here)
-    has a state the
-    re-check rejects; the example then plans again, up to three times)."""
+    has a state the re-check rejects; the example then plans again, up to three times)."""
     import importlib.util
     from pathlib import Path
 
