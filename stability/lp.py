@@ -765,6 +765,9 @@ class _RecentSetUps(threading.local):
 
     #: Set-ups kept per thread.
     LIMIT = 8
+    #: Largest set-up kept [bytes] (its rows; about 75 contacts of 4 edges): the kept ones
+    #: then hold at most 8 MB per thread.
+    MAX_BYTES = 1 << 20
 
     def __init__(self) -> None:
         self.problems: dict[tuple, _OneShotProblem] = {}
@@ -777,7 +780,8 @@ class _RecentSetUps(threading.local):
         problem = self.problems.get(key)
         if problem is None or load is None:
             problem = _OneShotProblem(contact_set, capped=capped, load=load)
-            if load is not None:  # (without a load the scale comes from the wrench)
+            if load is not None and (  # (without a load the scale comes from the wrench)
+                    problem._checks.nbytes + problem._dual_A.nbytes <= self.MAX_BYTES):
                 if len(self.problems) >= self.LIMIT:
                     del self.problems[next(iter(self.problems))]  # the oldest
                 self.problems[key] = problem

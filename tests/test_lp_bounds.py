@@ -221,6 +221,12 @@ def test_one_shot_set_ups_are_kept_by_exact_values():
     for scale in np.linspace(1.1, 2.0, 2 * lp_module._RecentSetUps.LIMIT):
         lp_module.solve_once(contact_set, wrench, load=scale * LOAD)
     assert len(lp_module._RECENT.problems) == lp_module._RecentSetUps.LIMIT
+    # A set-up larger than MAX_BYTES (here 100 contacts) is solved but not kept.
+    lp_module._RECENT.problems.clear()
+    large = ContactSet.build(ladder_stance(25))
+    lp_module.solve_once(large, -disturbance_wrench([-0.2, 0, 0.7], MASS,
+                                                    reference=large.reference), load=LOAD)
+    assert not lp_module._RECENT.problems
 
 
 def test_one_shot_workspaces_are_per_thread():
