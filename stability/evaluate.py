@@ -96,13 +96,7 @@ class _LastContactSet(threading.local):
         self.value: ContactSet | None = None
 
     def contact_set(self, contacts, effector_limits, edges, allow_unused: bool) -> ContactSet:
-        key = self.key
-        if (key is not None and isinstance(contacts, (list, tuple))
-                and len(contacts) == len(key[0]) and all(map(operator.is_, contacts, key[0]))
-                and (type(edges), edges, allow_unused) == key[2]
-                and (effector_limits is None if key[1] is None
-                     else isinstance(effector_limits, Mapping)
-                     and dict(effector_limits) == key[1])):
+        if self._same(contacts, effector_limits, edges, allow_unused):
             return self.value
         contact_set = ContactSet.build(contacts, effector_limits, edges,
                                        allow_unused_limits=allow_unused)
@@ -110,6 +104,20 @@ class _LastContactSet(threading.local):
         self.key = (contact_set.contacts, limits, (type(edges), edges, allow_unused))
         self.value = contact_set
         return contact_set
+
+
+    def _same(self, contacts, effector_limits, edges, allow_unused: bool) -> bool:
+        key = self.key
+        if not (key is not None and isinstance(contacts, (list, tuple))
+                and len(contacts) == len(key[0]) and all(map(operator.is_, contacts, key[0]))):
+            return False
+        try:
+            return ((type(edges), edges, allow_unused) == key[2]
+                    and (effector_limits is None if key[1] is None
+                         else isinstance(effector_limits, Mapping)
+                         and dict(effector_limits) == key[1]))
+        except (TypeError, ValueError):  # values that do not compare (arrays): build anew,
+            return False  # which names what is wrong with them
 
 
 _LAST = _LastContactSet()

@@ -757,11 +757,11 @@ class _OneShotProblem(ForceLimitedProblem):
 
 class _RecentSetUps(threading.local):
     """Per thread, the set-ups (rows, checks, scales) of the last few one-shot problems, by
-    the exact values of their contacts, caps, pyramid, method and load. A planner that calls
-    :func:`stability.evaluate` for many states of one stance sends the same contacts every
-    time with only the load changed; the set-up is a pure function of that key, and each solve
-    borrows a workspace whose rows, cost and working set are all replaced, so an answer is
-    the same whether its set-up was reused or not (tested)."""
+    the exact values of their contacts, effectors, caps, pyramid, method and load. A planner
+    that calls :func:`stability.evaluate` for many states of one stance sends the same
+    contacts every time with only the load changed; the set-up is a pure function of that
+    key, and each solve borrows a workspace whose rows, cost and working set are all
+    replaced, so an answer is the same whether its set-up was reused or not (tested)."""
 
     #: Set-ups kept per thread.
     LIMIT = 8
@@ -775,7 +775,7 @@ class _RecentSetUps(threading.local):
     def problem(self, contact_set: ContactSet, capped: bool, load: float | None):
         cs = contact_set
         key = (cs.positions.tobytes(), cs.normals.tobytes(), cs.mu.tobytes(),
-               cs.max_force.tobytes(), cs.effector_index.tobytes(),
+               cs.max_force.tobytes(), cs.effector_index.tobytes(), cs.effectors,
                tuple(cs.effector_limits.items()), cs.edges, capped, load)
         problem = self.problems.get(key)
         if problem is None or load is None:

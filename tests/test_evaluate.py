@@ -374,3 +374,11 @@ def test_reused_contacts_still_check_limits_and_edges():
     limits["left_hand"] = 10.0  # the caller's mapping changed in place: seen
     tighter = evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits=limits)
     assert tighter.strength_ratio > capped.strength_ratio
+
+
+def test_reused_contacts_with_unusable_limits_get_the_named_error():
+    contacts = ladder_stance(1, mass=48.0)
+    evaluate(contacts, [-0.2, 0.0, 0.7], 48.0, effector_limits={"left_hand": 100.0})
+    with pytest.raises(StabilityInputError, match="left_hand"):
+        evaluate(contacts, [-0.2, 0.0, 0.7], 48.0,
+                 effector_limits={"left_hand": np.array([1.0, 2.0])})

@@ -199,8 +199,8 @@ def test_a_reused_one_shot_set_up_answers_as_a_new_one(capped):
 
 
 def test_one_shot_set_ups_are_kept_by_exact_values():
-    """A contact moved by one unit in the last place, another load scale or method, or
-    another cap is a new set-up; the set-ups kept are bounded."""
+    """A contact moved by one unit in the last place, another load scale or method, another
+    cap, or the effectors' names swapped is a new set-up; the set-ups kept are bounded."""
     contacts, com = balanced_stance(np.random.default_rng(4), 5)
     contact_set = ContactSet.build(contacts)
     wrench = -disturbance_wrench(com, MASS, reference=contact_set.reference)
@@ -215,6 +215,24 @@ def test_one_shot_set_ups_are_kept_by_exact_values():
     lp_module.solve_once(contact_set, wrench, capped=False, load=LOAD)
     recapped = [Contact(c.position, c.normal, c.mu, c.max_force * 2, c.effector)
                 for c in contacts]
+    lp_module.solve_once(ContactSet.build(recapped), wrench, load=LOAD)
+    # The same arrays with the effectors' names swapped: the cap is another contact's.
+    swap = {"effector_0": "effector_1", "effector_1": "effector_0"}
+    renamed = [Contact(c.position, c.normal, c.mu, c.max_force, swap.get(c.effector,
+                                                                         c.effector))
+               for c in contacts]
+    limits = {"effector_0": 0.1 * LOAD}
+    swapped = ContactSet.build(renamed, limits)
+    lp_module._RECENT.problems.clear()
+    expected = ForceLimitedProblem(swapped, load=LOAD).solve(wrench)
+    original = lp_module.solve_once(ContactSet.build(contacts, limits), wrench, load=LOAD)
+    assert original.strength_ratio != pytest.approx(expected.strength_ratio, rel=1e-3)
+    assert _same(lp_module.solve_once(swapped, wrench, load=LOAD), expected)
+    lp_module._RECENT.problems.clear()
+    first = lp_module.solve_once(contact_set, wrench, load=LOAD)
+    lp_module.solve_once(ContactSet.build(moved), wrench, load=LOAD)
+    lp_module.solve_once(contact_set, wrench, load=2 * LOAD)
+    lp_module.solve_once(contact_set, wrench, capped=False, load=LOAD)
     lp_module.solve_once(ContactSet.build(recapped), wrench, load=LOAD)
     assert len(lp_module._RECENT.problems) == 5
     assert _same(lp_module.solve_once(contact_set, wrench, load=LOAD), first)
