@@ -105,6 +105,13 @@ START_ITERATIONS = 4
 START_LIBRARY_MIN_CAPS = 10
 #: Most working sets a problem may keep (each costs a row of ints per dual row and variable).
 MAX_WARM_STARTS = 4096
+#: A load within this angle of the last one [deg] starts from daqp's own working set, the
+#: last solve's exact one: a kept working set is rebuilt from its multipliers' signs, which
+#: miss the degenerate active rows, and from near loads it costs more iterations than it
+#: saves (measured on a planner's validity checks, consecutive loads 0.1-0.4 deg apart:
+#: 19.3 against 12.9 iterations a solve; scattered loads lie 1-60 deg apart).
+NEAR_START = 1.0
+_COS_NEAR_START = math.cos(math.radians(NEAR_START))
 
 
 @dataclass(frozen=True, eq=False)
@@ -293,12 +300,16 @@ class _StartLibrary:
         self._count = 0
         self._next = 0
 
-    def start(self, b: np.ndarray) -> np.ndarray | None:
-        """The sense array (working set) to start the solve of load ``b`` from, or None to
-        keep daqp's own (the last solve's) when that is at least as near."""
+    def start(self, b: np.ndarray, norm: float) -> np.ndarray | None:
+        """The sense array (working set) to start the solve of load ``b`` (of norm ``norm``)
+        from, or None to keep daqp's own (the last solve's): when the last load lies within
+        :data:`NEAR_START` of ``b`` in direction, or nearer than every kept one."""
         if not self._count:
             return None
-        best = int((self._directions @ b).argmax())  # largest |b| cos(angle)
+        similarity = self._directions @ b  # |b| cos(angle)
+        if similarity[0] >= _COS_NEAR_START * norm:
+            return None
+        best = int(similarity.argmax())
         return None if best == 0 else self._senses[best - 1]
 
     def record(self, b: np.ndarray, norm: float, lam: np.ndarray, iterations: int) -> None:
@@ -586,9 +597,10 @@ class ForceLimitedProblem:
 
     def _solve_scaled(self, b: np.ndarray) -> Support:
         starts = self._starts
+        target = b.tolist()
+        np.negative(b, out=self._cost_head)
         if self._borrowing:
             self._borrowing = False
-            np.negative(b, out=self._cost_head)
             self._model = _SHARED.model(self._n_dual, self._dual_A, self._cost,
                                         self._n_dual > 6)
             if self._model is None:
@@ -596,8 +608,8 @@ class ForceLimitedProblem:
         elif self._model is None:
             return self._exact(b)
         else:
-            np.negative(b, out=self._cost_head)
-            start = None if starts is None else starts.start(b)
+            norm = math.hypot(*target) if starts is not None else 0.0
+            start = starts.start(b, norm) if norm > 0.0 else None
             if start is None:
                 self._model.update(f=self._cost)
             else:
@@ -607,13 +619,10 @@ class ForceLimitedProblem:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
             return self._exact(b)
         lam = info["lam"]
-        target = b.tolist()
         iterations = info["iterations"]
         self.iterations += iterations
-        if starts is not None:
-            norm = math.hypot(*target)
-            if norm > 0.0:
-                starts.record(b, norm, lam, iterations)
+        if starts is not None and norm > 0.0:
+            starts.record(b, norm, lam, iterations)
         u = np.maximum(lam[self._n_dual : self._n_dual + self._n_edges], 0.0)
         values = self._checks @ u
         checked = values[: 6 + self._n_caps].tolist()  # Newton-Euler rows, then cap shares

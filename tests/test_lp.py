@@ -5,6 +5,7 @@ and solved by scipy's HiGHS: they share no code with the package.
 """
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -365,17 +366,35 @@ def test_warm_starts_cut_the_iterations_of_scattered_loads():
 
 def test_the_library_starts_from_the_nearest_earlier_direction():
     library = lp_module._StartLibrary(4, 5)
-    assert library.start(np.ones(6)) is None  # empty: daqp's own start
+
+    def start(b):
+        b = np.asarray(b, dtype=float)
+        return library.start(b, float(np.linalg.norm(b)))
+
+    assert start(np.ones(6)) is None  # empty: daqp's own start
     x, y = np.eye(6)[0], np.eye(6)[1]
     library.record(3.0 * x, 3.0, np.array([0.5, -0.2, 0.0, 0.0, 1e-3]), iterations=9)
     library.record(2.0 * y, 2.0, np.array([0.0, 0.0, -1.0, 0.7, 0.0]), iterations=9)
     # Multipliers > 0: active (1); < 0: active at the lower bound (3); 0: inactive.
-    np.testing.assert_array_equal(library.start(x + 0.1 * y), [1, 3, 0, 0, 1])
-    assert library.start(y + 0.1 * x) is None  # the last solve is the nearest: daqp's own
+    np.testing.assert_array_equal(start(x + 0.1 * y), [1, 3, 0, 0, 1])
+    assert start(y + 0.1 * x) is None  # the last solve is the nearest: daqp's own
     library.record(5.0 * x, 5.0, np.zeros(5), iterations=lp_module.START_ITERATIONS)
     # A solve that needed few iterations is not kept, but it is the last one now.
-    assert library.start(x) is None
-    np.testing.assert_array_equal(library.start(y + 0.2 * x), [0, 0, 3, 1, 0])
+    assert start(x) is None
+    np.testing.assert_array_equal(start(y + 0.2 * x), [0, 0, 3, 1, 0])
+    # A load within NEAR_START of the last one keeps daqp's own start, even when a kept
+    # one is nearer still.
+    d = (y + 0.05 * x) / np.linalg.norm(y + 0.05 * x)
+    library.record(d, 1.0, np.array([0.0, 1.0, 0.0, 0.0, 0.0]), iterations=9)
+    side = np.eye(6)[2]  # turned away from d about an axis of its own
+    for turn, expected in ((0.5, None), (2.0, [0, 1, 0, 0, 0])):
+        angle = math.radians(turn * lp_module.NEAR_START)
+        library.record(np.cos(angle) * d + np.sin(angle) * side, 1.0, np.zeros(5),
+                       iterations=1)
+        if expected is None:
+            assert start(d) is None
+        else:
+            np.testing.assert_array_equal(start(d), expected)
 
 
 @pytest.mark.parametrize("value", [-1, 1.5, True, "64", lp_module.MAX_WARM_STARTS + 1])
