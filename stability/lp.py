@@ -283,9 +283,9 @@ class _StartLibrary:
     load's direction (the ratio scales with the load), so the working set of the solved load
     nearest in direction is a good first guess for a new one. daqp starts from the working
     set it is given and corrects it, so a poor guess costs iterations, never the answer.
-    Along a smooth sequence of loads the last solve is the nearest and daqp's own hot start
-    is kept; for scattered loads (a sampling planner's) the library cuts daqp's iterations
-    about threefold at 20 contacts (``rung bench stability``).
+    Along a smooth sequence of loads the last solve is the nearest (or within
+    :data:`NEAR_START`) and daqp's own hot start is kept; for scattered loads the library
+    halves daqp's iterations at 20 contacts (``rung bench stability``: 64 -> 32 a solve).
 
     The dual's sense template is all zeros (no equality rows), so a working set is fully
     described by its multipliers' signs.
