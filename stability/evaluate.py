@@ -105,7 +105,6 @@ class _LastContactSet(threading.local):
         self.value = contact_set
         return contact_set
 
-
     def _same(self, contacts, effector_limits, edges, allow_unused: bool) -> bool:
         key = self.key
         if not (key is not None and isinstance(contacts, (list, tuple))
