@@ -42,7 +42,10 @@ Set-up and checks are written for few numpy calls (each costs about a microsecon
 as twenty float operations): per-contact quantities in float arithmetic, the edge columns in
 three matrix products, and one product giving the residual, every cap's share and the
 forces. :func:`solve_once` (the one-shot path of :func:`stability.evaluate`) borrows a daqp
-workspace of its size from the thread's shared ones instead of setting up its own.
+workspace of its size from the thread's shared ones instead of setting up its own, and reuses
+the set-up of a recent call with the same contacts (:class:`_RecentSetUps`). A prepared
+problem warm-starts daqp from the working set of the earlier load nearest in direction
+(:class:`_StartLibrary`).
 """
 
 from __future__ import annotations
