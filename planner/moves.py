@@ -7,8 +7,7 @@ A move is planned in five steps, each a segment of checked waypoints:
    the three-point support that stays, so the swing ends stable;
 2. shift: when the current CoM is outside that region, a constrained motion with all four
    holds fixed to the IK of the current stance balanced over that region (skipped when the
-   CoM is already inside); when none of the balanced postures found from the current one can
-   be reached, the stance's IK solved afresh from its heuristic seed;
+   CoM is already inside);
 3. lift: the hand's fingers open, then the pad moves about 5 cm straight off its hold along
    the hold's contact normal (only that hold whitelisted for that limb);
 4. swing: OMPL constrained planning with the three holds fixed and a strict checker (no hold
