@@ -555,16 +555,6 @@ class MovePlanner:
             motions += 1
             if result.success or motions >= SHIFT_MOTIONS:
                 break
-        if result is None or not result.success:
-            # The postures above all come from q's own posture, and the way to them can be
-            # blocked, or none of them balanced (a shin against the next rung up): the
-            # stance's IK solved afresh from the heuristic seed is another posture of the
-            # same holds, often reached in a few states.
-            fresh = self._fresh_balance(q, stance, spec, three, four)
-            if fresh is not None:
-                retry = self.motion.plan(q, fresh, stance)
-                if retry.success:
-                    balanced, result = fresh, retry
         if balanced is None and excess is not None:
             raise self._torque_failure(excess, limb, stance, target, "shift",
                                        f"no posture tried on {stance.with_hold(limb, None)} "
@@ -588,34 +578,6 @@ class MovePlanner:
                              com_distance=distance)
         # the four-point checker that chose the balanced posture also passed every waypoint
         return PlannedSegment("shift", None, stance, None, result.path, four)
-
-    def _fresh_balance(self, q, stance, spec, three, four) -> np.ndarray | None:
-        """A balanced posture of ``stance`` not reached from ``q``'s: its IK from the
-        heuristic seed, snapped onto the holds as they are at ``q``, with the CoM aimed into
-        ``three``'s region by the IK, or else walked there (:meth:`_balance`) from the IK's
-        unbalanced answer; None unless it is valid for ``four``, its CoM inside the region
-        and its torques within the share."""
-        candidate = None
-        solution = self.solver.solve(stance, spec=spec, balance=three.region)
-        if solution.success or self._near_miss(solution):
-            candidate = self._onto(solution.q, stance, q)
-        if candidate is None or not four.is_valid(candidate):
-            # the IK did not balance it: start from its unbalanced answer instead
-            unbalanced = self.solver.solve(stance, spec=spec)
-            start = self._onto(unbalanced.q, stance, q) if unbalanced.success else None
-            candidate = None
-            if start is not None and four.is_valid(start):
-                seeded = self.solver.solve(stance, seed_q=start, spec=spec,
-                                           balance=three.region)
-                if seeded.success or self._near_miss(seeded):
-                    candidate = self._onto(seeded.q, stance, q)
-                if candidate is None or not four.is_valid(candidate):
-                    candidate = self._balance(start, stance, three, q)
-        if (candidate is None or not four.is_valid(candidate)
-                or three.com_distance(self.scene.center_of_mass(candidate)) > 0.0
-                or self._excess_torque(candidate, three) is not None):
-            return None
-        return candidate
 
     def _onto(self, q, stance, holds_q) -> np.ndarray | None:
         """``q`` projected onto ``stance``'s holds as they are at ``holds_q`` (None when the

@@ -237,38 +237,6 @@ def test_a_hand_move_keeps_a_friction_reserve_by_a_shift_off_the_centre(caged_sc
     assert need <= 0.9 + 1e-3
 
 
-@pytest.mark.slow
-def test_a_blocked_shift_is_made_from_a_posture_found_afresh(caged_scene, monkeypatch):
-    """The same first hand move at 0.8 mu: every shift posture reached from the robot's own
-    posture lies past its shins, against the next rung up, and OMPL finds no way there; the
-    stance's IK solved afresh (from the heuristic seed) is another posture of the same holds,
-    and from it the move is planned, its friction need at most 0.8 (recomputed as above).
-    Without that posture the move fails in its shift."""
-    from planner import MotionOptions
-    from stability import least_friction_scale
-
-    scene = caged_scene
-    seed_ompl(7)
-    stance = scene.parse_stance("left_hand=4,right_hand=4,left_foot=1,right_foot=1")
-    climb = ClimbPlanner(scene).plan(stance, start=scene.parse_stance(START))
-    assert climb.success, climb.failure_text()
-    q = climb.moves[-1].end_q
-    options = MoveOptions(motion=MotionOptions(friction_scale=0.8))
-    result = MovePlanner(scene, options).plan(q, stance, "left_hand", OnRung(5))
-    assert result.success, result.failure and result.failure.describe()
-    need = 0.0
-    for segment in result.segments:
-        limits = scene.effector_limits(segment.support)
-        for state in segment.path[::5]:
-            need = max(need, least_friction_scale(
-                scene.contacts(state, segment.support), scene.center_of_mass(state),
-                scene.robot.mass, effector_limits=limits))
-    assert need <= 0.8 + 1e-3
-    monkeypatch.setattr(MovePlanner, "_fresh_balance", lambda *args: None)
-    without = MovePlanner(scene, options).plan(q, stance, "left_hand", OnRung(5))
-    assert not without.success and without.failure.step == "shift"
-
-
 @pytest.mark.parametrize("reserve", [0.0, 1.5, True, "0.8", (), (0.9, 0.8), (0.8, 0.8)])
 def test_bad_friction_reserve_is_refused(reserve):
     with pytest.raises(PlannerInputError, match="friction_reserve"):
