@@ -360,10 +360,9 @@ class ForceLimitedProblem:
             :data:`START_LIBRARY_MIN_CAPS` caps, else 0.
     """
 
-    #: Whether the daqp workspace is borrowed from the thread's shared ones (one-shot solves).
+    #: Whether the daqp workspace is borrowed from the thread's shared ones at every solve
+    #: (one-shot solves).
     _shared_workspace = False
-    #: Whether that workspace is still to be borrowed (at the first solve).
-    _borrowing = False
 
     def __init__(
         self,
@@ -457,9 +456,8 @@ class ForceLimitedProblem:
         self._cost_head = self._cost[:6]
         budget = n_dual > 6
         self._starts = None
-        if self._shared_workspace:  # borrowed at the solve, with its cost in one update
+        if self._shared_workspace:  # borrowed at each solve, with its cost in one update
             self._model = None
-            self._borrowing = True
         else:
             self._model = _new_dual_model(n_dual, A, self._cost, budget)
             size = self._warm_starts
@@ -599,24 +597,21 @@ class ForceLimitedProblem:
         return self._solve_scaled(self._scaled(wrench))
 
     def _solve_scaled(self, b: np.ndarray) -> Support:
-        starts = self._starts
+        starts = self._starts  # None for a one-shot problem
         target = b.tolist()
+        norm = math.hypot(*target) if starts is not None else 0.0
         np.negative(b, out=self._cost_head)
-        if self._borrowing:
-            self._borrowing = False
+        if self._shared_workspace:  # every solve borrows: rows, cost and working set anew
             self._model = _SHARED.model(self._n_dual, self._dual_A, self._cost,
                                         self._n_dual > 6)
-            if self._model is None:
-                return self._exact(b)
-        elif self._model is None:
-            return self._exact(b)
-        else:
-            norm = math.hypot(*target) if starts is not None else 0.0
+        elif self._model is not None:
             start = starts.start(b, norm) if norm > 0.0 else None
             if start is None:
                 self._model.update(f=self._cost)
             else:
                 self._model.update(f=self._cost, sense=start)
+        if self._model is None:
+            return self._exact(b)
         x, _, flag, info = self._model.solve()
         if flag not in DAQP_SOLVED:
             logger.info("daqp returned exit flag %d; solving the exact LP instead", flag)
@@ -624,7 +619,7 @@ class ForceLimitedProblem:
         lam = info["lam"]
         iterations = info["iterations"]
         self.iterations += iterations
-        if starts is not None and norm > 0.0:
+        if norm > 0.0:
             starts.record(b, norm, lam, iterations)
         u = np.maximum(lam[self._n_dual : self._n_dual + self._n_edges], 0.0)
         values = self._checks @ u
@@ -797,8 +792,6 @@ class _RecentSetUps(threading.local):
                 if len(self.problems) >= self.LIMIT:
                     del self.problems[next(iter(self.problems))]  # the oldest
                 self.problems[key] = problem
-        else:
-            problem._borrowing = True  # a new solve: borrow a workspace afresh
         return problem
 
 
