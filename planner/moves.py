@@ -162,10 +162,6 @@ class TorqueCheckStats:
     exceeded: int = 0
     seconds: float = 0.0
 
-    def add(self, exceeded: bool, seconds: float) -> TorqueCheckStats:
-        return TorqueCheckStats(self.checks + 1, self.exceeded + int(exceeded),
-                                self.seconds + seconds)
-
     def __add__(self, other: TorqueCheckStats) -> TorqueCheckStats:
         return TorqueCheckStats(self.checks + other.checks, self.exceeded + other.exceeded,
                                 self.seconds + other.seconds)
@@ -419,16 +415,13 @@ class MovePlanner:
         began = time.perf_counter()
         need = torque_need(self._torque, q, support.checked_contacts, support.effector_limits)
         exceeded = need.share > self.options.torque_share
-        self._torque_stats = self._torque_stats.add(exceeded, time.perf_counter() - began)
+        self._torque_stats += TorqueCheckStats(1, int(exceeded), time.perf_counter() - began)
         return need if exceeded else None
 
     @property
     def torque_stats(self) -> TorqueCheckStats:
         """The torque checks made so far (the friction reserve's attempts included)."""
-        total = TorqueCheckStats()
-        for planner in (self, *self._reserved):
-            total = total + planner._torque_stats
-        return total
+        return sum((planner._torque_stats for planner in self._reserved), self._torque_stats)
 
     def _torque_failure(self, need: TorqueNeed, limb, source, target, step, where) -> _Failed:
         held = (f"needs {need.share:.2f} of {need.joint}'s torque limit" if need.joint
