@@ -48,15 +48,19 @@ def run_tasks(
     workers: int | None = None,
     progress: Progress = no_progress,
     label: str = "trials",
+    fresh_processes: bool = False,
 ) -> list:
     """``[function(*task) for task in tasks]``, over ``workers`` processes.
 
     Args:
         function: A module-level function (picklable).
         tasks: Its argument tuples.
-        workers: Processes; None uses every core; 1 runs here, in this process.
+        workers: Processes; None uses every core; 1 runs here, in this process (unless
+            ``fresh_processes``).
         progress: Called with (done, total, label) as results arrive.
         label: What the progress line says.
+        fresh_processes: Run every task in a process of its own, even with one worker: for
+            tasks whose libraries keep state per process (OMPL takes its seed once).
 
     Raises:
         SimError: a task's error, re-raised with which task it was.
@@ -64,13 +68,14 @@ def run_tasks(
     workers = min(check_workers(workers), max(1, len(tasks)))
     total = len(tasks)
     results: list = [None] * total
-    if workers == 1:
+    if workers == 1 and not fresh_processes:
         for index, task in enumerate(tasks):
             results[index] = function(*task)
             progress(index + 1, total, label)
         return results
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                             max_tasks_per_child=1 if fresh_processes else None) as pool:
         futures = {pool.submit(function, *task): index for index, task in enumerate(tasks)}
         done = 0
         for future in as_completed(futures):

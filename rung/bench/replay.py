@@ -114,15 +114,19 @@ def _convergence(scene, q, settings) -> dict[int, list[float]]:
     return samples
 
 
-def run(*, repeats: int) -> None:
+def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
+        diagnose: bool = False) -> None:
+    """``rung bench replay``: ``repeats`` caps the variants (at :data:`MAX_VARIANTS`), each
+    planned with ``seeds`` OMPL seeds; the climbs run on ``workers`` processes (default: every
+    core); ``diagnose`` adds every configuration and every move alone, serially."""
     from rich.console import Console
 
     from rung.cli.common import add_row, import_quietly, table
 
     import_quietly("pybullet")
-    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
+    from planner import ClimbPlanner, build_plan, seed_ompl
     from scenes import Scene
-    from sim.replay import ReplaySettings, move_plan, replay
+    from sim.replay import ReplaySettings, replay
 
     console = Console(width=170)
     status = Console(stderr=True)
@@ -177,11 +181,166 @@ def run(*, repeats: int) -> None:
     console.print(convergence)
 
     count = max(1, min(int(repeats), MAX_VARIANTS))
+    _completion(console, status, variants(count), seeds=seeds, workers=workers)
+    if diagnose:
+        _diagnose(console, status, variants(count), settings_of)
+
+
+def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
+                     goal: int = GOAL_RUNG) -> dict:
+    """Plan the climb of one variant to feet on rung ``goal`` with OMPL seeded ``seed`` and
+    replay it whole under force control; the outcome as plain data. OMPL takes one seed per
+    process, so this runs in a process of its own (:func:`sim.pool.run_tasks` with
+    ``fresh_processes``)."""
+    from rich.console import Console
+
+    from rung.cli.common import import_quietly
+
+    import_quietly("pybullet")
+    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
+    from scenes import Scene
+    from sim.replay import ReplaySettings, replay
+
+    seed_ompl(seed)
+    row = {"label": label, "seed": seed, "planned": False}
+    variant = Scene.load("ladder_caged", overrides=list(overrides))
+    began = time.perf_counter()
+    try:
+        climb = ClimbPlanner(variant, ClimbOptions(
+            move=MoveOptions(friction_reserve=RESERVE))).plan(goal)
+    except Exception as error:  # a planner failure is a row, not the end of the bench
+        climb, reason = None, f"planner error: {error}"
+    row["planning"] = time.perf_counter() - began
+    if climb is not None and climb.success:
+        plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
+        outcome = replay(variant, plan, settings=ReplaySettings(control="force"))
+        row.update(
+            planned=True, completed=outcome.completed, reason=outcome.reason,
+            plan_duration=plan.duration, wall=outcome.wall_time,
+            real_time_factor=outcome.real_time_factor,
+            moves=[{"index": m.index, "limb": m.limb, "status": m.status,
+                    "friction_need": m.friction_need, "predicted_ratio": m.predicted_ratio,
+                    "measured_ratio": m.measured_ratio, "friction_used": m.friction_used,
+                    "failure": None if m.failure is None else m.failure.reason}
+                   for m in outcome.moves])
+        done = sum(m["status"] == "completed" for m in row["moves"])
+        summary = f"{done}/{len(row['moves'])} moves, {outcome.reason[:80]}"
+    else:
+        row["reason"] = reason if climb is None else (climb.failure_text() or "not planned")
+        summary = f"not planned: {row['reason'][:80]}"
+    Console(stderr=True).print(f"replay bench: {label} plan seed {seed}: {summary}",
+                               markup=False)
+    return row
+
+
+def _completion(console, status, overrides_list, *, seeds: int, workers: int | None) -> None:
+    """Completion of planned climbs: every variant planned with each of ``seeds`` OMPL seeds
+    (1 .. seeds) and replayed whole under force control, the climbs spread over ``workers``
+    processes; tables per climb, per variant, per friction need, and every failed move."""
+    from sim.pool import run_tasks
+
+    tasks = [(overrides, "default" if not overrides else f"v{index}", seed)
+             for index, overrides in enumerate(overrides_list)
+             for seed in range(1, seeds + 1)]
+
+    def progress(done: int, total: int, label: str) -> None:
+        status.print(f"{label}: {done}/{total}")
+
+    status.print(f"replay bench: planning and replaying {len(tasks)} climbs "
+                 f"({len(overrides_list)} variants x {seeds} plan seeds)")
+    rows = run_tasks(climb_in_physics, tasks, workers=workers, progress=progress,
+                     label="replay bench: climbs planned and replayed", fresh_processes=True)
+    printed, summary = completion_tables(rows, len(overrides_list), seeds)
+    for each in printed:
+        console.print(each)
+    console.print(summary, markup=False)
+
+
+def completion_tables(rows: list[dict], variant_count: int, seeds: int):
+    """The completion part's tables (per climb, failed moves, per variant, per friction need)
+    and its summary line, from the rows of :func:`climb_in_physics`."""
+    from rung.cli.common import add_row, table
 
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
-        f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed ({count} variants, "
-        f"seed {SEED})",
+        f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed whole with force control "
+        f"({variant_count} variants drawn with seed {SEED}, plan seeds 1-{seeds})",
+        ("variant", "plan seed", "planned", "moves", "plan [s]", "planning [s]", "completed",
+         "moves completed", "largest friction need", "replay RTF", "outcome"),
+        right=("plan seed", "moves", "plan [s]", "planning [s]", "moves completed",
+               "largest friction need", "replay RTF"),
+    )
+    failures = table(
+        "moves that failed in physics: predicted (plan) vs measured (engine)",
+        ("variant", "plan seed", "move", "limb", "predicted ratio", "measured ratio",
+         "friction need", "friction used", "failure"),
+        right=("plan seed", "move", "predicted ratio", "measured ratio", "friction need",
+               "friction used"),
+    )
+    bins = [f"need <= {NEED_BINS[0]:g}"] + [
+        f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
+    counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, run]
+    per_variant: dict[str, list[int]] = {}  # label -> [completed, planned, climbs]
+    for row in rows:
+        tally = per_variant.setdefault(row["label"], [0, 0, 0])
+        tally[2] += 1
+        if not row["planned"]:
+            add_row(climbs, row["label"], row["seed"], "no", "-", "-", f"{row['planning']:.0f}",
+                    "-", "-", "-", "-", row["reason"][:70])
+            continue
+        tally[1] += 1
+        tally[0] += row["completed"]
+        moves = row["moves"]
+        ran = [m for m in moves if m["status"] != "not_run"]
+        for move in ran:
+            where = next((k for k, high in enumerate(NEED_BINS)
+                          if move["friction_need"] <= high), len(NEED_BINS) - 1)
+            counts[where][0] += move["status"] == "completed"
+            counts[where][1] += 1
+            if move["status"] == "failed":
+                add_row(failures, row["label"], row["seed"], move["index"] + 1,
+                        move["limb"] or "-", _ratio(move["predicted_ratio"]),
+                        _ratio(move["measured_ratio"]), _ratio(move["friction_need"]),
+                        _ratio(move["friction_used"]), (move["failure"] or "")[:90])
+        done = sum(m["status"] == "completed" for m in moves)
+        add_row(climbs, row["label"], row["seed"], "yes", len(moves),
+                f"{row['plan_duration']:.1f}", f"{row['planning']:.0f}",
+                "yes" if row["completed"] else "no", f"{done}/{len(moves)}",
+                _ratio(max(m["friction_need"] for m in moves)),
+                f"{row['real_time_factor']:.2f}", row["reason"][:70])
+    variants_table = table("completion per variant: climbs completed / planned (plan seeds)",
+                           ("variant", "completed / planned", "planned / climbs"),
+                           right=("completed / planned", "planned / climbs"))
+    for label, (done, planned, total) in per_variant.items():
+        add_row(variants_table, label, f"{done}/{planned}", f"{planned}/{total}")
+    need_table = table(
+        "moves that ran (up to a climb's failure): completed / run, by the least share of the "
+        "friction the plan needs", bins, right=tuple(bins))
+    add_row(need_table, *(f"{done}/{run}" for done, run in counts))
+    planned = sum(t[1] for t in per_variant.values())
+    completed = sum(t[0] for t in per_variant.values())
+    rate = f"{100 * completed / planned:.0f} %" if planned else "-"
+    summary = (f"force control: completion in physics: {completed}/{planned} planned climbs "
+               f"({rate}; target 90 %); {planned}/{len(rows)} climbs planned")
+    return (climbs, failures, variants_table, need_table), summary
+
+
+def _diagnose(console, status, overrides_list, settings_of) -> None:
+    """``--diagnose``: each variant's climb, planned in this process, replayed whole under
+    every one of :data:`CONFIGURATIONS`, then every move alone from its own planned start
+    under :data:`CONTROLS` (so the moves after a failure are measured too). OMPL was seeded
+    with 1 before this process planned the real-time factor's climb, so these plans are not
+    the completion part's (each of those has a fresh process)."""
+    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
+    from rung.cli.common import add_row, table
+    from scenes import Scene
+    from sim.replay import move_plan, replay
+
+    seed_ompl(1)  # (a no-op after run(): this process is seeded already)
+    climbs = table(
+        f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
+        f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed "
+        f"({len(overrides_list)} variants, seed {SEED}, plan seed 1)",
         ("variant", "control", "planned", "moves", "plan [s]", "planning [s]", "completed",
          "moves completed", "worst predicted", "worst measured", "replay wall [s]", "outcome"),
         right=("moves", "plan [s]", "planning [s]", "moves completed", "worst predicted",
@@ -205,7 +364,7 @@ def run(*, repeats: int) -> None:
     completed = dict.fromkeys(CONFIGURATIONS, 0)
     moves_total = dict.fromkeys(CONTROLS, 0)
     moves_done = dict.fromkeys(CONTROLS, 0)
-    for index, overrides in enumerate(variants(count)):
+    for index, overrides in enumerate(overrides_list):
         label = "default" if not overrides else f"v{index}"
         status.print(f"replay bench: planning {label} {' '.join(overrides)}")
         variant = Scene.load("ladder_caged", overrides=list(overrides))
@@ -269,5 +428,5 @@ def run(*, repeats: int) -> None:
         alone = (f"; moves replayed alone: {moves_done[control]}/{moves_total[control]} "
                  "completed" if control in CONTROLS else "")
         console.print(f"{control} control: completion in physics: {completed[control]}/"
-                      f"{planned} planned climbs ({rate}); {planned}/{count} variants "
-                      f"planned{alone}", markup=False)
+                      f"{planned} planned climbs ({rate}); {planned}/{len(overrides_list)} "
+                      f"variants planned{alone}", markup=False)

@@ -18,6 +18,11 @@ BENCHMARKS = {
 
 #: Most queries per measurement (200 is the default; a million already takes minutes).
 MAX_REPEATS = 1_000_000
+#: Most plan seeds per variant of ``rung bench replay`` (each is a climb planned and replayed:
+#: minutes).
+MAX_SEEDS = 20
+#: Options only ``rung bench replay`` takes: option -> its default.
+REPLAY_OPTIONS = {"seeds": 1, "workers": None, "diagnose": False}
 
 
 def add_parser(subparsers) -> None:
@@ -30,7 +35,21 @@ def add_parser(subparsers) -> None:
     parser.add_argument("name", help=f"one of: {', '.join(BENCHMARKS)}")
     parser.add_argument(
         "--repeats", type=bounded_int(1, MAX_REPEATS), default=200,
-        help="queries per measurement (default 200)",
+        help="queries per measurement (default 200); replay: the variants (at most 20)",
+    )
+    parser.add_argument(
+        "--seeds", type=bounded_int(1, MAX_SEEDS), default=None,
+        help="replay only: plan seeds per variant, each climb planned and replayed "
+        "(default 1)",
+    )
+    parser.add_argument(
+        "--workers", type=bounded_int(1, 256), default=None,
+        help="replay only: processes for the climbs (default: every core)",
+    )
+    parser.add_argument(
+        "--diagnose", action="store_true", default=None,
+        help="replay only: also replay each variant under every control, and every move "
+        "alone (about 25 minutes a variant)",
     )
     parser.set_defaults(func=run)
 
@@ -42,6 +61,15 @@ def run(args: argparse.Namespace) -> int:
         raise CommandLineError(
             f"unknown benchmark {args.name!r}; valid names: {', '.join(BENCHMARKS)}"
         )
+    given = {name: getattr(args, name) for name in REPLAY_OPTIONS
+             if getattr(args, name) is not None}
+    if args.name != "replay" and given:
+        option = "--" + next(iter(given))
+        raise CommandLineError(f"{option} applies to the replay benchmark only, not to "
+                               f"{args.name!r}")
     module = importlib.import_module(BENCHMARKS[args.name])
-    module.run(repeats=args.repeats)
+    if args.name == "replay":
+        module.run(repeats=args.repeats, **{**REPLAY_OPTIONS, **given})
+    else:
+        module.run(repeats=args.repeats)
     return 0
