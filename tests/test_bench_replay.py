@@ -1,0 +1,95 @@
+"""``rung bench replay``'s completion part: its tables from climb rows, the CLI's options, the
+fresh processes its climbs run in, and one real climb row."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from rich.console import Console
+
+from rung.bench.replay import NEED_BINS, climb_in_physics, completion_tables
+from rung.cli import main
+from sim.pool import run_tasks
+
+
+def _move(index: int, status: str, need: float, failure: str | None = None) -> dict:
+    return {"index": index, "limb": "left_hand", "status": status, "friction_need": need,
+            "predicted_ratio": 0.5 + index / 100, "measured_ratio": 0.7,
+            "friction_used": 0.95, "failure": failure}
+
+
+def _row(label: str, seed: int, moves: list[dict] | None, completed: bool = False) -> dict:
+    if moves is None:
+        return {"label": label, "seed": seed, "planned": False, "planning": 12.0,
+                "reason": "move 3 (left_hand): no path"}
+    return {"label": label, "seed": seed, "planned": True, "planning": 40.0,
+            "completed": completed, "reason": "completed" if completed else "slid",
+            "plan_duration": 90.0, "wall": 300.0, "real_time_factor": 0.3, "moves": moves}
+
+
+ROWS = [
+    _row("default", 1, [_move(0, "completed", 0.4), _move(1, "completed", 0.7)], True),
+    _row("default", 2, [_move(0, "completed", 0.79), _move(1, "failed", 0.91, "hand slid 2 cm"),
+                        _move(2, "not_run", 0.3)]),
+    _row("v1", 1, None),
+    _row("v1", 2, [_move(0, "completed", 0.85), _move(1, "completed", 0.5)], True),
+]
+
+
+def _text(renderable) -> str:
+    console = Console(width=200, record=True)
+    console.print(renderable)
+    return console.export_text()
+
+
+def test_completion_tables_count_climbs_moves_and_failures():
+    tables, summary = completion_tables(ROWS, 2, 2)
+    climbs, failures, per_variant, by_need = map(_text, tables)
+    assert summary == ("force control: completion in physics: 2/3 planned climbs (67 %; "
+                       "target 90 %); 3/4 climbs planned")
+    # The failed move, with its predicted ratio and friction need.
+    assert "hand slid 2 cm" in failures and "0.510" in failures and "0.910" in failures
+    assert failures.count("left_hand") == 1
+    assert "default" in per_variant and "1/2" in per_variant  # default: 1 of its 2 plans
+    assert "1/1" in per_variant and "1/2" in per_variant  # v1: 1 of 1 planned, 1 of 2 tried
+    # Moves that ran, binned by need, counted independently of the function.
+    ran = [m for row in ROWS if row["planned"] for m in row["moves"] if m["status"] != "not_run"]
+    expected = []
+    for low, high in zip((-1.0, *NEED_BINS[:-1]), NEED_BINS, strict=True):
+        inside = [m for m in ran if low < m["friction_need"] <= high]
+        expected.append(f"{sum(m['status'] == 'completed' for m in inside)}/{len(inside)}")
+    assert expected == ["2/2", "2/2", "1/2"]
+    assert " │ ".join(expected) in " ".join(by_need.split())
+    assert "not planned" not in climbs and "move 3 (left_hand): no path" in climbs
+
+
+def test_fresh_processes_run_each_task_in_a_process_of_its_own():
+    pids = run_tasks(os.getpid, [(), (), ()], workers=1, fresh_processes=True)
+    assert len(set(pids)) == 3 and os.getpid() not in pids
+    assert run_tasks(os.getpid, [(), ()], workers=1) == [os.getpid()] * 2
+
+
+@pytest.mark.parametrize("option", [["--seeds", "2"], ["--workers", "1"], ["--diagnose"]])
+def test_replay_options_are_refused_for_other_benchmarks(option, capsys):
+    assert main(["bench", "stability", *option]) == 2
+    assert (f"{option[0]} applies to the replay benchmark only, not to 'stability'"
+            in capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("value", ["0", "21", "two"])
+def test_seeds_out_of_range_are_refused(value, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["bench", "replay", "--seeds", value])
+    assert info.value.code == 2
+    assert "--seeds" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_climb_row_is_planned_and_replayed():
+    row = climb_in_physics((), "default", 1, goal=1)
+    assert row["planned"] and row["completed"], row["reason"]
+    assert [m["status"] for m in row["moves"]] == ["completed"] * len(row["moves"])
+    assert len(row["moves"]) == 2  # a foot to rung 1, then the other
+    assert all(0.0 < m["friction_need"] <= 1.0 for m in row["moves"])
+    assert row["real_time_factor"] > 0.0 and row["plan_duration"] > 0.0
