@@ -15,6 +15,10 @@ from dataclasses import dataclass
 from ik.errors import IKInputError
 from stability.validation import require
 
+#: Largest ``IKOptions.foot_pitch`` [rad]: past about 30 deg a sole on a rung is no longer a
+#: stance on it (it wraps the rung's side).
+MAX_FOOT_PITCH = 0.5
+
 
 def _check(condition: bool, name: str, value, expected: str) -> None:
     """Raise :class:`IKInputError` about field ``name`` (with ``.field``, ``.value`` and
@@ -269,6 +273,11 @@ class IKOptions:
             standing on the ground [m].
         foot_rung_offset: Distance from a sole's centre forward to the rung axis it stands
             on [m] (the rung under the ball of the foot).
+        foot_pitch: Angle a sole on a rung is turned about the rung's axis, heel down and
+            toes up [rad]: the sole then meets the rung this far around its top toward the
+            robot, where the rung's normal leans back and carries part of the backward push a
+            stance hanging behind the ladder needs from its feet, which friction carries
+            alone on a flat sole. 0 stands flat on the rung's top line.
         torso_frame: Frame whose distance from the ladder plane Table III bounds.
         dt: placo step [s]; with the URDF velocity limits it bounds each step.
         max_iterations: Steps of the reach, hard-hold and balance phases per candidate.
@@ -307,6 +316,7 @@ class IKOptions:
     grasp_angle_prefer: float = -0.8
     ground_foot_distance: float = 0.30
     foot_rung_offset: float = 0.05
+    foot_pitch: float = 0.0
     torso_frame: str = "torso"
     dt: float = 0.05
     max_iterations: int = 400
@@ -347,6 +357,9 @@ class IKOptions:
         for name in ("collision_margin", "acceptance_clearance", "grasp_margin", "bound_slack"):
             value = getattr(self, name)
             _check(_finite(value) and value >= 0, f"IKOptions.{name}", value, "a number >= 0")
+        _check(_finite(self.foot_pitch) and abs(self.foot_pitch) <= MAX_FOOT_PITCH,
+               "IKOptions.foot_pitch", self.foot_pitch,
+               f"an angle within +-{MAX_FOOT_PITCH:g} rad")
         _check(_finite(self.grasp_min_tilt) and 0.0 <= self.grasp_min_tilt < 0.5 * math.pi,
                "IKOptions.grasp_min_tilt", self.grasp_min_tilt, "an angle in [0, pi/2) [rad]")
         _whole("IKOptions", self, ("max_iterations", "finger_bisections"), 1)

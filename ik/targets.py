@@ -5,8 +5,9 @@ its inward normal (the direction the hold pushes) and +x toward the toes or fing
 
 * A foot on the ground: the sole flat, x along the ladder's forward direction, ``ground_foot
   distance`` behind the ladder plane.
-* A foot on a rung: the sole flat on the rung's top line, the rung axis ``foot_rung_offset``
-  ahead of the sole centre.
+* A foot on a rung: the sole on the rung's top line, the rung axis ``foot_rung_offset``
+  ahead of the sole centre, turned about the rung axis by ``foot_pitch`` (heel down): the
+  sole is tangent to the rung that far around its top toward the robot.
 * A hand on a rung (a hook grasp): the palm pad tangent to the rung with the rung's contact
   line ``palm_line`` from the pad centre toward the fingertips, turned about the rung axis by
   the angle at which the hand frame (the grasp point) is ``grasp_height`` above the rung axis,
@@ -140,8 +141,18 @@ def foot_target(
         return _pose(x, y, up, origin)
     rung = scene.rung(hold.index)
     point = rung_point(rung, lateral(limb, hold, options), frame, limb)
-    origin = point + rung.radius * up - options.foot_rung_offset * x
-    return _pose(x, y, up, origin)
+    normal, toes = foot_rung_frame(frame, options.foot_pitch)
+    origin = point + rung.radius * normal - options.foot_rung_offset * toes
+    return _pose(toes, y, normal, origin)
+
+
+def foot_rung_frame(frame: LadderFrame, pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """A sole's normal and its toes' direction on a rung, turned by ``pitch`` [rad] about the
+    lateral axis from (up, forward): the normal leans back toward the robot and the toes
+    rise. Shape (3,) each."""
+    up = np.array([0.0, 0.0, 1.0])
+    c, s = math.cos(pitch), math.sin(pitch)
+    return c * up - s * frame.forward, c * frame.forward + s * up
 
 
 def hand_pad_pose(
@@ -275,7 +286,8 @@ def pad_on_hold(
 ) -> bool:
     """Whether a pad at ``T_world_pad``, shape (4, 4), already holds ``hold``: its face on the
     hold within ``options.position_tolerance`` [m] and ``options.orientation_tolerance``
-    [rad] (a sole flat, a palm tangent to its rung with the rung's line across the pad), and
+    [rad] (a sole flat on the ground or at ``options.foot_pitch`` on a rung, a palm tangent
+    to its rung with the rung's line across the pad), and
     for a rung within ``options.seed_along_tolerance`` [m] of the stance's place along it."""
     normal, origin = T_world_pad[:3, 2], T_world_pad[:3, 3]
     position, angle = options.position_tolerance, options.orientation_tolerance
@@ -284,7 +296,9 @@ def pad_on_hold(
     if isinstance(hold, OnGround):
         return flat and abs(float(origin[2]) - scene.ground.height) <= position
     rung = scene.rung(hold.index)
-    if is_foot(limb) and not flat:
+    if is_foot(limb) and not (
+            float(np.dot(normal, foot_rung_frame(frame, options.foot_pitch)[0]))
+            >= math.cos(angle)):
         return False
     if not is_foot(limb) and abs(float(np.dot(normal, rung.axis))) > math.sin(angle):
         return False

@@ -59,6 +59,12 @@ SHIFT_MOTIONS = 2
 #: from one waypoint to the next, and no waypoint between checked ones needs more than 0.015
 #: above the largest checked need of its segment.
 TORQUE_STRIDE = 10
+#: The stance IK's sole pitch on a rung of the planner's stances [rad] (``ik.IKOptions``'s
+#: ``foot_pitch``: heel down, the sole meeting the rung this far around its top toward the
+#: robot). A climber hangs behind the ladder, so its feet must push it back: on a flat sole
+#: only friction can, on a pitched one the rung's normal carries part of it. Measured on the
+#: default climb (README, Climb planning): see there for the needs at other pitches.
+FOOT_PITCH = 0.15
 #: How far a ray is followed [m], and in what steps.
 RAY_REACH = 0.3
 RAY_STEP = 0.005
@@ -96,6 +102,8 @@ class MoveOptions:
             on the support's contacts at the checked friction share), > 0 [-]: the shift's
             end, the goal, and every :data:`TORQUE_STRIDE`-th waypoint of the lift, swing and
             place. None: joint torques are not checked.
+        foot_pitch: The stance IK's ``foot_pitch`` for a solver built here (heel down, the
+            sole turned about the rung's axis: ``ik.IKOptions``) [rad]; see :data:`FOOT_PITCH`.
         motion: Options of the constrained motions.
     """
 
@@ -110,6 +118,7 @@ class MoveOptions:
     shift_inside: float = 0.04
     friction_reserve: float | tuple[float, ...] | None = None
     torque_share: float | None = 1.0
+    foot_pitch: float = FOOT_PITCH
     motion: MotionOptions = field(default_factory=MotionOptions)
 
     def __post_init__(self) -> None:
@@ -121,6 +130,13 @@ class MoveOptions:
                 raise PlannerInputError(name, value, "an integer >= 1")
         if not isinstance(self.motion, MotionOptions):
             raise PlannerInputError("motion", self.motion, "a MotionOptions")
+        from ik.options import MAX_FOOT_PITCH
+
+        pitch = self.foot_pitch
+        if (isinstance(pitch, bool) or not isinstance(pitch, (int, float))
+                or not (math.isfinite(pitch) and abs(pitch) <= MAX_FOOT_PITCH)):
+            raise PlannerInputError("foot_pitch", pitch,
+                                    f"an angle within +-{MAX_FOOT_PITCH:g} [rad]")
         share = self.torque_share
         if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float))
                                   or not (math.isfinite(share) and share > 0.0)):
@@ -282,13 +298,14 @@ class MovePlanner:
     """
 
     def __init__(self, scene: Scene, options: MoveOptions | None = None, solver=None) -> None:
-        from ik import StanceSolver
+        from ik import IKOptions, StanceSolver
 
         self.scene = scene
         self.options = options or MoveOptions()
         if not isinstance(self.options, MoveOptions):
             raise PlannerInputError("options", self.options, "a MoveOptions")
-        self.solver = solver or StanceSolver(scene)
+        self.solver = solver or StanceSolver(scene,
+                                             IKOptions(foot_pitch=self.options.foot_pitch))
         self.motion = MotionPlanner(scene, self.options.motion)
         #: Share of the friction every checked state may rely on (the motions' option).
         self._friction = self.options.motion.friction_scale

@@ -133,3 +133,46 @@ def test_rung_diameter_and_incline_matrix(diameter, incline):
         for solution in solutions:
             check_accepted(scene, solution)
             check_table_iii(scene, solution)
+
+
+@pytest.mark.parametrize("pitch", (0.0, 0.15, -0.1))
+def test_a_pitched_sole_is_tangent_to_its_rung(caged_scene, pitch):
+    """The sole's target at ``foot_pitch``: checked against the rung's geometry and against
+    the contact model (the rung's line where it meets the pad), two independent ways."""
+    from ik import LadderFrame
+    from ik.targets import foot_target
+    from scenes.contacts import pad_rung_contacts
+
+    options = IKOptions(foot_pitch=pitch)
+    frame = LadderFrame.of(caged_scene)
+    hold = OnRung(2)
+    rung = caged_scene.rung(hold.index)
+    T = foot_target(caged_scene, "left_foot", hold, frame, options)
+    normal, origin = T[:3, 2], T[:3, 3]
+    # The normal leans back (against forward) by the pitch, about the rung's axis.
+    assert math.isclose(float(normal @ frame.forward), -math.sin(pitch), abs_tol=1e-12)
+    assert math.isclose(float(normal[2]), math.cos(pitch), abs_tol=1e-12)
+    assert abs(float(normal @ rung.axis)) < 1e-12
+    # The sole's plane lies one radius from the rung's axis: tangent to the rung.
+    assert math.isclose(float((origin - rung.centre) @ normal), rung.radius, abs_tol=1e-12)
+    # The rung's axis passes foot_rung_offset ahead of the sole's centre, along the sole.
+    ahead = (rung.centre - origin) - float((rung.centre - origin) @ rung.axis) * rung.axis
+    assert np.allclose(ahead, options.foot_rung_offset * T[:3, 0] - rung.radius * normal,
+                       atol=1e-12)
+    contacts = pad_rung_contacts(T, caged_scene.robot.limbs["left_foot"].pad_size, rung,
+                                 tolerance=1e-4, max_force=100.0, effector="left_foot")
+    assert len(contacts) == 2
+    for contact in contacts:
+        assert np.allclose(contact.normal, normal, atol=1e-12)
+        assert math.isclose(rung.surface_distance(contact.position), 0.0, abs_tol=1e-12)
+    assert pad_on_hold(caged_scene, "left_foot", hold, T, frame, options)
+    flat = foot_target(caged_scene, "left_foot", hold, frame, IKOptions())
+    assert pad_on_hold(caged_scene, "left_foot", hold, flat, frame, options) == (
+        abs(pitch) <= options.orientation_tolerance)
+
+
+@pytest.mark.parametrize("pitch", (0.6, -0.6, math.nan, "0.1"))
+def test_foot_pitch_out_of_range_is_refused(pitch):
+    with pytest.raises(IKInputError) as info:
+        IKOptions(foot_pitch=pitch)
+    assert info.value.field == "IKOptions.foot_pitch"

@@ -322,3 +322,28 @@ def test_a_down_climb_with_real_motions_validates(caged_scene):
     assert report.valid, report.violations[:3]
     assert report.max_hold_error <= 1e-3
     assert report.max_strength_ratio <= 1.0
+
+
+@pytest.mark.parametrize("pitch", [0.6, -0.6, math.nan, True, "0.1"])
+def test_bad_foot_pitch_is_refused(pitch):
+    with pytest.raises(PlannerInputError, match="foot_pitch"):
+        MoveOptions(foot_pitch=pitch)
+
+
+def test_the_planners_stances_stand_on_pitched_soles(caged_scene):
+    """The planner's stance IK turns every sole on a rung by the options' pitch (heel down):
+    the solved sole's normal, read from the kinematics, leans back by that angle."""
+    from ik import LadderFrame
+    from planner.moves import FOOT_PITCH, MovePlanner
+
+    planner = MovePlanner(caged_scene)
+    assert planner.solver.options.foot_pitch == FOOT_PITCH > 0.0
+    solution = planner.solver.solve(caged_scene.parse_stance(
+        "left_hand=6,right_hand=6,left_foot=2,right_foot=2"))
+    assert solution.success, solution.reason
+    forward = LadderFrame.of(caged_scene).forward
+    tolerance = planner.solver.options.orientation_tolerance
+    for foot in ("left_foot", "right_foot"):
+        normal = caged_scene.frame_pose(solution.q, caged_scene.robot.limbs[foot].pad_frame)[:3, 2]
+        lean = math.atan2(-float(normal @ forward), float(normal[2]))
+        assert abs(lean - FOOT_PITCH) <= tolerance
