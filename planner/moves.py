@@ -64,7 +64,7 @@ TORQUE_STRIDE = 10
 #: robot). A climber hangs behind the ladder, so its feet must push it back: on a flat sole
 #: only friction can, on a pitched one the rung's normal carries part of it. Measured on the
 #: default climb (README, Climb planning): see there for the needs at other pitches.
-FOOT_PITCH = 0.15
+FOOT_PITCH = 0.2
 #: How far a ray is followed [m], and in what steps.
 RAY_REACH = 0.3
 RAY_STEP = 0.005
