@@ -190,3 +190,35 @@ def test_a_failed_move_writes_the_partial_plan_and_exits_1(tmp_path, capsys):
     assert timed_out.search(data["failure"]), data["failure"]
     assert data["moves"][-1]["status"] == "failed"
     assert main(["validate", str(out)]) == 0  # what was planned is valid (here: nothing)
+
+
+@pytest.mark.parametrize("value", ["0.6", "-0.51", "nan", "much"])
+def test_bad_foot_pitch(capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--to-rung", "4", "--foot-pitch", value, "--out", "p.json"])
+    assert info.value.code == 2
+    assert "--foot-pitch" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("given, expected", [(None, None), ("0", 0.0), ("-0.5", -0.5)])
+def test_foot_pitch_reaches_the_planner(monkeypatch, tmp_path, given, expected):
+    """The option's value (or the planner's default, which the help prints) is the one the
+    climb is planned with."""
+    import planner
+    from planner.moves import FOOT_PITCH
+    from rung.cli.plan import FOOT_PITCH_HELP
+
+    assert FOOT_PITCH_HELP == FOOT_PITCH
+    seen = []
+
+    class Recorder:
+        def __init__(self, scene, options, progress=None):
+            seen.append(options.move.foot_pitch)
+            raise planner.PlannerInputError("recorder", 0, "nothing: the options were seen")
+
+    monkeypatch.setattr(planner, "ClimbPlanner", Recorder)
+    argv = ["plan", "--to-rung", "2", "--out", str(tmp_path / "p.json")]
+    if given is not None:
+        argv += ["--foot-pitch", given]
+    assert main(argv) == 2
+    assert seen == [FOOT_PITCH if expected is None else expected]
