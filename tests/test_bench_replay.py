@@ -3,6 +3,7 @@ fresh processes its climbs run in, and one real climb row."""
 
 from __future__ import annotations
 
+import math
 import os
 
 import pytest
@@ -70,7 +71,8 @@ def test_fresh_processes_run_each_task_in_a_process_of_its_own():
     assert run_tasks(os.getpid, [(), ()], workers=1) == [os.getpid()] * 2
 
 
-@pytest.mark.parametrize("option", [["--seeds", "2"], ["--workers", "1"], ["--diagnose"]])
+@pytest.mark.parametrize("option", [["--seeds", "2"], ["--workers", "1"], ["--diagnose"],
+                                    ["--plans", "out"]])
 def test_replay_options_are_refused_for_other_benchmarks(option, capsys):
     assert main(["bench", "stability", *option]) == 2
     assert (f"{option[0]} applies to the replay benchmark only, not to 'stability'"
@@ -85,9 +87,22 @@ def test_seeds_out_of_range_are_refused(value, capsys):
     assert "--seeds" in capsys.readouterr().err
 
 
+def test_a_plans_folder_that_is_a_file_is_refused(tmp_path, capsys):
+    blocker = tmp_path / "plans"
+    blocker.write_text("")
+    assert main(["bench", "replay", "--plans", str(blocker)]) == 2
+    assert "--plans" in capsys.readouterr().err
+
+
 @pytest.mark.slow
-def test_a_climb_row_is_planned_and_replayed():
-    row = climb_in_physics((), "default", 1, goal=1)
+def test_a_climb_row_is_planned_and_replayed(tmp_path):
+    from planner import load_plan
+
+    row = climb_in_physics((), "default", 1, goal=1, plans=str(tmp_path))
+    assert row["plan_file"] == str(tmp_path / "default_seed1.json")
+    plan = load_plan(row["plan_file"])
+    assert len(plan.moves) == len(row["moves"])
+    assert math.isclose(plan.duration, row["plan_duration"])
     assert row["planned"] and row["completed"], row["reason"]
     assert [m["status"] for m in row["moves"]] == ["completed"] * len(row["moves"])
     assert len(row["moves"]) == 2  # a foot to rung 1, then the other

@@ -10,16 +10,20 @@
    counts against :data:`REFERENCE_ITERATIONS` (:func:`sim.solver_convergence`).
 2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
-   25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned from the ground
-   to both feet on rung 4 with ``planner.ClimbPlanner``, each move at 0.8 and then 0.9 of the
-   friction where it can be (:data:`RESERVE`, as ``make demo`` plans), and replayed at the
-   robot file's finger torque, whole, under each of :data:`CONFIGURATIONS` (force control,
-   the default; force control with the least-friction load sharing; stiff position servos,
-   the baseline), and then move by move (each move alone from its own start, so the moves
-   after a failure are measured too) under :data:`CONTROLS`. Every move that fails in physics
-   is listed with its predicted strength ratio (the plan's, and recomputed from the plan's
-   contacts), its friction need and the measured ratio, so the gap between plan and physics
-   is measured. At most :data:`MAX_VARIANTS` variants.
+   25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned with
+   ``--seeds K`` OMPL seeds (1 .. K) from the ground to both feet on rung 4 with
+   ``planner.ClimbPlanner``, each move at 0.8 and then 0.9 of the friction where it can be
+   (:data:`RESERVE`, as ``make demo`` plans), and replayed whole at the robot file's finger
+   torque under force control. Each climb runs in a fresh process (OMPL takes one seed per
+   process), ``--workers W`` at a time (default: every core). Tables: every climb, every move
+   that failed in physics with its predicted strength ratio, its friction need and the
+   measured ratio (so the gap between plan and physics is measured), completion per variant,
+   and the moves that ran by the friction they need. At most :data:`MAX_VARIANTS` variants.
+3. With ``--diagnose``: each variant's climb (planned in this process) replayed whole under
+   each of :data:`CONFIGURATIONS` (force control, the default; force control with the
+   least-friction load sharing; stiff position servos, the baseline), and then move by move
+   (each move alone from its own start, so the moves after a failure are measured too) under
+   :data:`CONTROLS`: about 25 minutes a variant.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -115,10 +120,11 @@ def _convergence(scene, q, settings) -> dict[int, list[float]]:
 
 
 def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
-        diagnose: bool = False) -> None:
+        diagnose: bool = False, plans: str | None = None) -> None:
     """``rung bench replay``: ``repeats`` caps the variants (at :data:`MAX_VARIANTS`), each
     planned with ``seeds`` OMPL seeds; the climbs run on ``workers`` processes (default: every
-    core); ``diagnose`` adds every configuration and every move alone, serially."""
+    core), their plans written to the folder ``plans`` when given; ``diagnose`` adds every
+    configuration and every move alone, serially."""
     from rich.console import Console
 
     from rung.cli.common import add_row, import_quietly, table
@@ -181,23 +187,24 @@ def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
     console.print(convergence)
 
     count = max(1, min(int(repeats), MAX_VARIANTS))
-    _completion(console, status, variants(count), seeds=seeds, workers=workers)
+    _completion(console, status, variants(count), seeds=seeds, workers=workers, plans=plans)
     if diagnose:
         _diagnose(console, status, variants(count), settings_of)
 
 
 def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
-                     goal: int = GOAL_RUNG) -> dict:
+                     goal: int = GOAL_RUNG, plans: str | None = None) -> dict:
     """Plan the climb of one variant to feet on rung ``goal`` with OMPL seeded ``seed`` and
     replay it whole under force control; the outcome as plain data. OMPL takes one seed per
     process, so this runs in a process of its own (:func:`sim.pool.run_tasks` with
-    ``fresh_processes``)."""
+    ``fresh_processes``). With ``plans`` (a folder), the plan is written there as
+    ``<label>_seed<seed>.json``, so that a failure can be replayed (``rung replay``)."""
     from rich.console import Console
 
     from rung.cli.common import import_quietly
 
     import_quietly("pybullet")
-    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
+    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, save_plan, seed_ompl
     from scenes import Scene
     from sim.replay import ReplaySettings, replay
 
@@ -213,6 +220,8 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
     row["planning"] = time.perf_counter() - began
     if climb is not None and climb.success:
         plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
+        if plans is not None:
+            row["plan_file"] = str(save_plan(plan, Path(plans) / f"{label}_seed{seed}.json"))
         outcome = replay(variant, plan, settings=ReplaySettings(control="force"))
         row.update(
             planned=True, completed=outcome.completed, reason=outcome.reason,
@@ -233,13 +242,15 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
     return row
 
 
-def _completion(console, status, overrides_list, *, seeds: int, workers: int | None) -> None:
+def _completion(console, status, overrides_list, *, seeds: int, workers: int | None,
+                plans: str | None) -> None:
     """Completion of planned climbs: every variant planned with each of ``seeds`` OMPL seeds
     (1 .. seeds) and replayed whole under force control, the climbs spread over ``workers``
-    processes; tables per climb, per variant, per friction need, and every failed move."""
+    processes (each plan written to the folder ``plans`` when given); tables per climb, per
+    variant, per friction need, and every failed move."""
     from sim.pool import run_tasks
 
-    tasks = [(overrides, "default" if not overrides else f"v{index}", seed)
+    tasks = [(overrides, "default" if not overrides else f"v{index}", seed, GOAL_RUNG, plans)
              for index, overrides in enumerate(overrides_list)
              for seed in range(1, seeds + 1)]
 

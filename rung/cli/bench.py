@@ -22,7 +22,7 @@ MAX_REPEATS = 1_000_000
 #: minutes).
 MAX_SEEDS = 20
 #: Options only ``rung bench replay`` takes: option -> its default.
-REPLAY_OPTIONS = {"seeds": 1, "workers": None, "diagnose": False}
+REPLAY_OPTIONS = {"seeds": 1, "workers": None, "diagnose": False, "plans": None}
 
 
 def add_parser(subparsers) -> None:
@@ -51,11 +51,16 @@ def add_parser(subparsers) -> None:
         help="replay only: also replay each variant under every control, and every move "
         "alone (about 25 minutes a variant)",
     )
+    parser.add_argument(
+        "--plans", metavar="DIR", default=None,
+        help="replay only: write each planned climb to DIR/<variant>_seed<K>.json, to replay "
+        "a failure again (rung replay --gui); missing folders are created",
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from rung.cli.common import CommandLineError
+    from rung.cli.common import CommandLineError, output_folder
 
     if args.name not in BENCHMARKS:
         raise CommandLineError(
@@ -67,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         option = "--" + next(iter(given))
         raise CommandLineError(f"{option} applies to the replay benchmark only, not to "
                                f"{args.name!r}")
+    if "plans" in given:
+        given["plans"] = str(output_folder(given["plans"], option="--plans"))
     module = importlib.import_module(BENCHMARKS[args.name])
     if args.name == "replay":
         module.run(repeats=args.repeats, **{**REPLAY_OPTIONS, **given})
