@@ -192,6 +192,23 @@ def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
         _diagnose(console, status, variants(count), settings_of)
 
 
+def _plan_variant(overrides: tuple[str, ...], goal: int):
+    """The variant's scene and its climb to feet on rung ``goal``, planned as ``make demo``
+    plans (:data:`RESERVE`): ``(scene, climb, None, planning time [s])``, or ``(scene, None,
+    the error's text, time)`` when the planner raised (a row of the bench, not its end)."""
+    from planner import ClimbOptions, ClimbPlanner, MoveOptions
+    from scenes import Scene
+
+    variant = Scene.load("ladder_caged", overrides=list(overrides))
+    began = time.perf_counter()
+    try:
+        climb = ClimbPlanner(variant, ClimbOptions(
+            move=MoveOptions(friction_reserve=RESERVE))).plan(goal)
+    except Exception as failure:
+        return variant, None, str(failure), time.perf_counter() - began
+    return variant, climb, None, time.perf_counter() - began
+
+
 def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
                      goal: int = GOAL_RUNG, plans: str | None = None) -> dict:
     """Plan the climb of one variant to feet on rung ``goal`` with OMPL seeded ``seed`` and
@@ -204,20 +221,12 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
     from rung.cli.common import import_quietly
 
     import_quietly("pybullet")
-    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, save_plan, seed_ompl
-    from scenes import Scene
+    from planner import build_plan, save_plan, seed_ompl
     from sim.replay import ReplaySettings, replay
 
     seed_ompl(seed)
     row = {"label": label, "seed": seed, "planned": False}
-    variant = Scene.load("ladder_caged", overrides=list(overrides))
-    began = time.perf_counter()
-    try:
-        climb = ClimbPlanner(variant, ClimbOptions(
-            move=MoveOptions(friction_reserve=RESERVE))).plan(goal)
-    except Exception as error:  # a planner failure is a row, not the end of the bench
-        climb, reason = None, f"planner error: {error}"
-    row["planning"] = time.perf_counter() - began
+    variant, climb, error, row["planning"] = _plan_variant(overrides, goal)
     if climb is not None and climb.success:
         plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
         if plans is not None:
@@ -235,7 +244,8 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
         done = sum(m["status"] == "completed" for m in row["moves"])
         summary = f"{done}/{len(row['moves'])} moves, {outcome.reason[:80]}"
     else:
-        row["reason"] = reason if climb is None else (climb.failure_text() or "not planned")
+        row["reason"] = (f"planner error: {error}" if climb is None
+                         else climb.failure_text() or "not planned")
         summary = f"not planned: {row['reason'][:80]}"
     Console(stderr=True).print(f"replay bench: {label} plan seed {seed}: {summary}",
                                markup=False)
@@ -342,9 +352,8 @@ def _diagnose(console, status, overrides_list, settings_of) -> None:
     under :data:`CONTROLS` (so the moves after a failure are measured too). OMPL was seeded
     with 1 before this process planned the real-time factor's climb, so these plans are not
     the completion part's (each of those has a fresh process)."""
-    from planner import ClimbOptions, ClimbPlanner, MoveOptions, build_plan, seed_ompl
+    from planner import build_plan, seed_ompl
     from rung.cli.common import add_row, table
-    from scenes import Scene
     from sim.replay import move_plan, replay
 
     seed_ompl(1)  # (a no-op after run(): this process is seeded already)
@@ -378,17 +387,11 @@ def _diagnose(console, status, overrides_list, settings_of) -> None:
     for index, overrides in enumerate(overrides_list):
         label = "default" if not overrides else f"v{index}"
         status.print(f"replay bench: planning {label} {' '.join(overrides)}")
-        variant = Scene.load("ladder_caged", overrides=list(overrides))
-        began = time.perf_counter()
-        try:
-            climb = ClimbPlanner(variant, ClimbOptions(
-                move=MoveOptions(friction_reserve=RESERVE))).plan(GOAL_RUNG)
-        except Exception as error:  # a planner failure is a row, not the end of the bench
-            add_row(climbs, label, "-", "error", "-", "-",
-                    f"{time.perf_counter() - began:.1f}", "-", "-", "-", "-", "-",
-                    str(error)[:60])
+        variant, climb, error, planning = _plan_variant(overrides, GOAL_RUNG)
+        if climb is None:
+            add_row(climbs, label, "-", "error", "-", "-", f"{planning:.1f}", "-", "-", "-",
+                    "-", "-", error[:60])
             continue
-        planning = time.perf_counter() - began
         if not climb.success:
             add_row(climbs, label, "-", "no", len(climb.moves), "-", f"{planning:.1f}", "-",
                     "-", "-", "-", "-", (climb.failure_text() or "")[:60])
