@@ -328,7 +328,7 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
                 f"{row['plan_duration']:.1f}", f"{row['planning']:.0f}",
                 "yes" if row["completed"] else "no", f"{done}/{len(moves)}",
                 _ratio(max(m["friction_need"] for m in moves)),
-                f"{row['real_time_factor']:.2f}", row["reason"][:70])
+                f"{row['real_time_factor']:.2f}", row["reason"][:100])
     variants_table = table("completion per variant: climbs completed / planned (plan seeds)",
                            ("variant", "completed / planned", "planned / climbs"),
                            right=("completed / planned", "planned / climbs"))
