@@ -347,3 +347,31 @@ def test_the_planners_stances_stand_on_pitched_soles(caged_scene):
         normal = caged_scene.frame_pose(solution.q, caged_scene.robot.limbs[foot].pad_frame)[:3, 2]
         lean = math.atan2(-float(normal @ forward), float(normal[2]))
         assert abs(lean - FOOT_PITCH) <= tolerance
+
+
+@pytest.mark.parametrize("stance", ["left_hand=6,right_hand=6,left_foot=2,right_foot=2",
+                                    "left_hand=5,right_hand=4,left_foot=1,right_foot=1"])
+def test_pitched_soles_need_less_friction(caged_scene, stance):
+    """Why the planner pitches its soles: the same stance solved with flat and with pitched
+    soles, and its friction need (stability.least_friction_scale on the contacts extracted at
+    the solved q) on four holds and on the three that stay when the right hand lets go
+    (measured: 0.41 -> 0.00 and 0.70 -> 0.43 on rungs 6 and 2; 0.47 -> 0.01 and 0.61 -> 0.43 on
+    5, 4 and 1)."""
+    from ik import IKOptions, StanceSolver
+    from planner.moves import FOOT_PITCH
+    from stability import least_friction_scale
+
+    scene = caged_scene
+    four = scene.parse_stance(stance)
+    three = four.with_hold("right_hand", None)
+    needs = {}
+    for pitch in (0.0, FOOT_PITCH):
+        solution = StanceSolver(scene, IKOptions(foot_pitch=pitch)).solve(four)
+        assert solution.success, solution.reason
+        com = scene.center_of_mass(solution.q)
+        needs[pitch] = [least_friction_scale(scene.contacts(solution.q, support), com,
+                                             scene.robot.mass,
+                                             effector_limits=scene.effector_limits(support))
+                        for support in (four, three)]
+    for flat, pitched in zip(needs[0.0], needs[FOOT_PITCH], strict=True):
+        assert pitched <= flat - 0.15, needs
