@@ -352,11 +352,10 @@ def _diagnose(console, status, overrides_list, settings_of) -> None:
     under :data:`CONTROLS` (so the moves after a failure are measured too). OMPL was seeded
     with 1 before this process planned the real-time factor's climb, so these plans are not
     the completion part's (each of those has a fresh process)."""
-    from planner import build_plan, seed_ompl
+    from planner import build_plan
     from rung.cli.common import add_row, table
     from sim.replay import move_plan, replay
 
-    seed_ompl(1)  # (a no-op after run(): this process is seeded already)
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
         f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed "
