@@ -130,13 +130,12 @@ class MoveOptions:
                 raise PlannerInputError(name, value, "an integer >= 1")
         if not isinstance(self.motion, MotionOptions):
             raise PlannerInputError("motion", self.motion, "a MotionOptions")
-        from ik.options import MAX_FOOT_PITCH
+        from ik import IKInputError, IKOptions
 
-        pitch = self.foot_pitch
-        if (isinstance(pitch, bool) or not isinstance(pitch, (int, float))
-                or not (math.isfinite(pitch) and abs(pitch) <= MAX_FOOT_PITCH)):
-            raise PlannerInputError("foot_pitch", pitch,
-                                    f"an angle within +-{MAX_FOOT_PITCH:g} [rad]")
+        try:  # the IK's own check of the value it will be given
+            IKOptions(foot_pitch=self.foot_pitch)
+        except IKInputError as error:
+            raise PlannerInputError("foot_pitch", self.foot_pitch, error.expected) from None
         share = self.torque_share
         if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float))
                                   or not (math.isfinite(share) and share > 0.0)):

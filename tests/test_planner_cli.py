@@ -205,10 +205,11 @@ def test_foot_pitch_reaches_the_planner(monkeypatch, tmp_path, given, expected):
     """The option's value (or the planner's default, which the help prints) is the one the
     climb is planned with."""
     import planner
+    from ik.options import MAX_FOOT_PITCH
     from planner.moves import FOOT_PITCH
-    from rung.cli.plan import FOOT_PITCH_HELP
+    from rung.cli.plan import FOOT_PITCH_BOUND, FOOT_PITCH_HELP
 
-    assert FOOT_PITCH_HELP == FOOT_PITCH
+    assert FOOT_PITCH_HELP == FOOT_PITCH and FOOT_PITCH_BOUND == MAX_FOOT_PITCH
     seen = []
 
     class Recorder:

@@ -186,10 +186,10 @@ def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
                 f"{100 * max(samples[count]):.1f} %")
     console.print(convergence)
 
-    count = max(1, min(int(repeats), MAX_VARIANTS))
-    _completion(console, status, variants(count), seeds=seeds, workers=workers, plans=plans)
+    drawn = variants(max(1, min(int(repeats), MAX_VARIANTS)))
+    _completion(console, status, drawn, seeds=seeds, workers=workers, plans=plans)
     if diagnose:
-        _diagnose(console, status, variants(count), settings_of)
+        _diagnose(console, status, drawn, settings_of)
 
 
 def _plan_variant(overrides: tuple[str, ...], goal: int):

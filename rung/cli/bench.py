@@ -21,8 +21,8 @@ MAX_REPEATS = 1_000_000
 #: Most plan seeds per variant of ``rung bench replay`` (each is a climb planned and replayed:
 #: minutes).
 MAX_SEEDS = 20
-#: Options only ``rung bench replay`` takes: option -> its default.
-REPLAY_OPTIONS = {"seeds": 1, "workers": None, "diagnose": False, "plans": None}
+#: Options only ``rung bench replay`` takes (when not given, its ``run`` has the defaults).
+REPLAY_OPTIONS = ("seeds", "workers", "diagnose", "plans")
 
 
 def add_parser(subparsers) -> None:
@@ -75,8 +75,5 @@ def run(args: argparse.Namespace) -> int:
     if "plans" in given:
         given["plans"] = str(output_folder(given["plans"], option="--plans"))
     module = importlib.import_module(BENCHMARKS[args.name])
-    if args.name == "replay":
-        module.run(repeats=args.repeats, **{**REPLAY_OPTIONS, **given})
-    else:
-        module.run(repeats=args.repeats)
+    module.run(repeats=args.repeats, **given)
     return 0

@@ -11,9 +11,11 @@ from rung.cli.scene_args import add_scene_arguments
 
 #: Exit status when no full plan was found (a partial plan is still written).
 EXIT_NOT_PLANNED = 1
-#: ``planner.moves.FOOT_PITCH`` as the help prints it (not imported: the parser is built
-#: without the planner's modules; a test keeps the two equal) [rad].
+#: ``planner.moves.FOOT_PITCH`` as the help prints it, and ``ik.options.MAX_FOOT_PITCH`` as
+#: the option's bound (not imported: the parser is built without the planner's and the IK's
+#: modules; a test keeps them equal) [rad].
 FOOT_PITCH_HELP = 0.2
+FOOT_PITCH_BOUND = 0.5
 
 
 def add_parser(subparsers) -> None:
@@ -60,11 +62,12 @@ def add_parser(subparsers) -> None:
                              "mu (several R: tried in increasing order), and only a move that "
                              "cannot be planned so with the --friction-scale share (default: "
                              "no such attempts)")
-    parser.add_argument("--foot-pitch", type=bounded_float(-0.5, 0.5, unit="rad",
-                                                           include_low=True),
+    parser.add_argument("--foot-pitch", type=bounded_float(-FOOT_PITCH_BOUND, FOOT_PITCH_BOUND,
+                                                           unit="rad", include_low=True),
                         default=None, metavar="RAD",
                         help=f"angle a sole on a rung is turned about the rung's axis, heel "
-                             f"down, in [-0.5, 0.5] rad (default {FOOT_PITCH_HELP}: the rung "
+                             f"down, in [-{FOOT_PITCH_BOUND:g}, {FOOT_PITCH_BOUND:g}] rad "
+                             f"(default {FOOT_PITCH_HELP:g}: the rung "
                              f"then carries part of the feet's backward push; 0 stands flat)")
     torque = parser.add_mutually_exclusive_group()
     torque.add_argument("--torque-share", type=bounded_float(0.0, 10.0, unit=""), default=1.0,
