@@ -627,8 +627,11 @@ class _Runner:
                 self.progress(steps * dt, total_steps * dt)
             if steps <= pin_steps:
                 continue
-            phase_index = timeline.phase_at(t_after, phase_index)
-            phase = timeline.phases[phase_index]
+            # the phase the sample falls in, without advancing ``phase_index``: only the
+            # control step above advances it, so that ``_guard`` sees every phase change (a
+            # sample that advanced it hid a change in its step from the next control step:
+            # a limb placed then stayed frozen through the next segment, and was dragged)
+            phase = timeline.phases[timeline.phase_at(t_after, phase_index)]
             sample = self._sample(t_after, phase, online_strength_ratio)
             samples.append(sample)
             self._touch_down(t_after, phase, sample)

@@ -9,6 +9,7 @@ climb planner runs, a one-move plan of ``planner``.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 from types import SimpleNamespace
@@ -31,6 +32,7 @@ from sim.replay import (
 )
 from sim.replay_timeline import FINAL_STANCE, Phase, Timeline
 from sim.replay_verdicts import ReplaySample
+from sim.settings import SimSettings
 from stability import Contact, evaluate
 
 FEET = PlanStance({"left_foot": PlanHold(), "right_foot": PlanHold()})
@@ -61,6 +63,39 @@ def standing_plan(caged_scene) -> Plan:
     return Plan(scene="ladder_caged", overrides=(), parameters=to_table(scene.config),
                 mass=scene.robot.mass, joint_names=scene.robot.joint_names, stances=(FEET,),
                 segments=(segment,))
+
+
+@pytest.mark.parametrize("sample_every", [1, 20])
+def test_the_guard_sees_every_phase_change(caged_scene, standing_plan, sample_every,
+                                           monkeypatch):
+    """Every phase change of the timeline reaches the guarded place's bookkeeping exactly
+    once, in order, whatever the sampling: a sample must not advance the control loop's
+    phase (it once did, and a change in a sample's step was missed: a foot placed just
+    before a sample stayed frozen through the next segment and was dragged off its rung)."""
+    scene = caged_scene
+    first = standing_plan.segments[0]
+    segments = tuple(
+        dataclasses.replace(first, waypoints=tuple(dataclasses.replace(w, t=w.t + 0.5 * k)
+                                                   for w in first.waypoints))
+        for k in range(3))
+    plan = dataclasses.replace(standing_plan, segments=segments)
+    physics = SimSettings(sample_every=sample_every)
+    settings = ReplaySettings(physics=physics, settle_time=0.1, final_hold=0.1,
+                              control="position")
+    seen = []
+    guard = _Runner._guard
+
+    def spy(self, t, previous, phase):
+        if previous is not phase:
+            seen.append(phase)
+        return guard(self, t, previous, phase)
+
+    monkeypatch.setattr(_Runner, "_guard", spy)
+    result = replay(scene, plan, settings=settings)
+    assert result.completed, result.reason
+    phases = Timeline(scene, plan, settings).phases
+    assert len(phases) == 5  # settle, three shifts, the final hold
+    assert [(p.name, p.segment) for p in seen] == [(p.name, p.segment) for p in phases[1:]]
 
 
 def _edited(plan: Plan, edit) -> Plan:
