@@ -249,6 +249,13 @@ def torque_needs(plan, scene, grip: float):
     return segment_torque_needs(plan, scene, _at_grip(grip))
 
 
+def _largest_gap(samples) -> tuple[float, str | None]:
+    """The largest force gap (:meth:`ReplaySample.force_gaps`) over ``samples`` [N] and its
+    limb; (NaN, None) when no sample has a commanded force."""
+    gaps = [(gap, limb) for sample in samples for limb, gap in sample.force_gaps().items()]
+    return max(gaps) if gaps else (math.nan, None)
+
+
 def _friction_used(samples) -> float:
     """Largest friction use of a supporting limb over ``samples`` [-] (NaN: none loaded)."""
     values = [use for sample in samples for limb, use in sample.friction_use.items()
@@ -395,6 +402,9 @@ class _Runner:
             #: A limb pressing with this much is loaded: its friction use is measured [N].
             self.loaded_force = settings.loaded_limb * robot.mass * GRAVITY
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
+            #: limb -> the contact force force control commanded at the last control step,
+            #: on the robot, world frame [N]
+            self.commanded: dict[str, np.ndarray] = {}
             self.control = None
             if settings.control == "force":
                 from sim.force_control import ContactForceControl
@@ -536,6 +546,7 @@ class _Runner:
         for limb in [*a, *(limb for limb in b if limb not in a)]:
             wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
                               + weight * b.get(limb, np.zeros(6)))
+        self.commanded = {limb: wrench[:3].copy() for limb, wrench in wrenches.items()}
         self.control.apply(targets[self.torque_slots], velocities[self.torque_slots],
                            wrenches)
 
@@ -679,7 +690,7 @@ class _Runner:
             planned = self.data.oMf[self.pad_ids[limb]].translation
             pad_errors[limb] = float(np.linalg.norm(self.pads[limb].position() - planned))
         ratio = online_strength_ratio(scene, sim, points)
-        forces, friction_use = self._forces()
+        forces, friction_use, engine_forces = self._forces()
         return ReplaySample(
             time=round(t, 9), plan_time=plan_t, segment=phase.segment, phase=phase.name,
             base_error=base_error, base_angle_error=base_angle, joint_errors=errors,
@@ -687,11 +698,14 @@ class _Runner:
             touching={limb: tuple(sorted(v)) for limb, v in touching.items()},
             body_contacts=tuple(sorted(body)), pad_errors=pad_errors, forces=forces,
             friction_use=friction_use, com=sim.center_of_mass(), plan_com=plan_com,
+            engine_forces=engine_forces, commanded_forces=dict(self.commanded),
         )
 
-    def _forces(self) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
-        """Per limb: the engine's summed normal and friction forces on its contact links,
-        and the largest friction use |f_t| / (mu f_n) of a loaded point."""
+    def _forces(self) -> tuple[dict[str, tuple[float, float]], dict[str, float],
+                               dict[str, np.ndarray]]:
+        """Per limb: the engine's summed normal and friction forces on its contact links
+        [N], its friction use |sum f_t| / (mu sum f_n) when loaded [-], and the summed
+        contact force on the robot, world frame [N]."""
         import pybullet
 
         sim = self.simulation
@@ -699,6 +713,7 @@ class _Runner:
         normal: dict[str, float] = {}
         tangential: dict[str, np.ndarray] = {}
         capacity: dict[str, float] = {}  # sum of mu f_n [N]
+        total: dict[str, np.ndarray] = {}
         index_link = self.index_link
         for point in pybullet.getContactPoints(bodyA=sim.loaded.robot,
                                                physicsClientId=sim.client):
@@ -710,13 +725,15 @@ class _Runner:
             f_t = point[10] * np.asarray(point[11]) + point[12] * np.asarray(point[13])
             normal[limb] = normal.get(limb, 0.0) + float(point[9])
             tangential[limb] = tangential.get(limb, np.zeros(3)) + f_t
+            # the normal on the world object points at the robot (bodyA)
+            total[limb] = total.get(limb, np.zeros(3)) + point[9] * np.asarray(point[7]) + f_t
             mu = friction.ground if world == "ground" else friction.rungs
             capacity[limb] = capacity.get(limb, 0.0) + mu * float(point[9])
         forces = {limb: (normal[limb], float(np.linalg.norm(tangential[limb])))
                   for limb in normal}
         use = {limb: forces[limb][1] / capacity[limb] for limb in forces
                if forces[limb][0] >= self.loaded_force and capacity[limb] > 0.0}
-        return forces, use
+        return forces, use, total
 
     def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since):
         physics = self.settings.physics
@@ -815,6 +832,7 @@ class _Runner:
                 status = "completed"
             ratios = [s.strength_ratio for s in own if not math.isnan(s.strength_ratio)]
             worst = max(own, key=lambda s: s.joint_error, default=None)
+            gap, gap_limb = _largest_gap(own)
             verdicts.append(SegmentVerdict(
                 index=index, kind=segment.kind, moving_limb=segment.moving_limb,
                 move=moves_table.get(index), status=status,
@@ -830,6 +848,7 @@ class _Runner:
                 if worst is not None and len(worst.joint_errors) else None,
                 max_base_error=max((s.base_error for s in own), default=0.0),
                 torque_need=torque_need[index].share, torque_joint=torque_need[index].joint,
+                force_gap=gap, force_gap_limb=gap_limb,
             ))
         move_verdicts = []
         for k, (limb, first, last) in enumerate(self._move_list):
@@ -841,6 +860,7 @@ class _Runner:
             measured = [v.measured_ratio for v in parts if not math.isnan(v.measured_ratio)]
             used = [v.friction_used for v in parts if not math.isnan(v.friction_used)]
             heaviest = max(parts, key=lambda v: v.torque_need)
+            widest = max(parts, key=lambda v: -1.0 if math.isnan(v.force_gap) else v.force_gap)
             move_verdicts.append(MoveVerdict(
                 index=k, limb=limb, segments=(first, last), status=status,
                 failure=failure if status == "failed" else None,
@@ -850,6 +870,7 @@ class _Runner:
                 measured_ratio=max(measured) if measured else math.nan,
                 friction_used=max(used) if used else math.nan,
                 torque_need=heaviest.torque_need, torque_joint=heaviest.torque_joint,
+                force_gap=widest.force_gap, force_gap_limb=widest.force_gap_limb,
             ))
         completed = failure is None and bool(samples) and (
             samples[-1].time >= self.timeline.duration - 1e-6)

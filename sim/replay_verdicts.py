@@ -325,6 +325,11 @@ class ReplaySample:
         friction_use: Limb -> |summed friction| / (mu summed normal force) of its contact
             points, for a limb pressing with at least ``ReplaySettings.loaded_limb`` of the
             weight [-] (1: the limb slides).
+        engine_forces: Limb -> the summed contact force the engine applied on its contact
+            links (normal and friction), on the robot, world frame, shape (3,) [N].
+        commanded_forces: Limb -> the contact force force control commanded it at the last
+            control step, on the robot, world frame, shape (3,) [N] (empty under position
+            control, and for a limb without a commanded load).
         com: The simulated whole-body CoM, shape (3,) [m] (None: not recorded).
         plan_com: The plan's CoM at :attr:`plan_time`, shape (3,) [m] (None: not recorded).
     """
@@ -344,11 +349,23 @@ class ReplaySample:
     friction_use: Mapping[str, float] = field(default_factory=dict)
     com: np.ndarray | None = None
     plan_com: np.ndarray | None = None
+    engine_forces: Mapping[str, np.ndarray] = field(default_factory=dict)
+    commanded_forces: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def joint_error(self) -> float:
         """Largest body joint tracking error [rad]."""
         return float(np.max(self.joint_errors)) if len(self.joint_errors) else 0.0
+
+    def force_gaps(self) -> dict[str, float]:
+        """Supporting limb with a commanded force -> |engine force - commanded force| [N]
+        (a limb the engine does not touch counts its whole command)."""
+        gaps = {}
+        for limb, commanded in self.commanded_forces.items():
+            if limb in self.pad_errors:
+                applied = self.engine_forces.get(limb, np.zeros(3))
+                gaps[limb] = float(np.linalg.norm(applied - commanded))
+        return gaps
 
     def to_dict(self) -> dict:
         return {
@@ -364,6 +381,8 @@ class ReplaySample:
             "friction_use": dict(self.friction_use),
             "com": None if self.com is None else self.com.tolist(),
             "plan_com": None if self.plan_com is None else self.plan_com.tolist(),
+            "engine_forces": {limb: f.tolist() for limb, f in self.engine_forces.items()},
+            "commanded_forces": {limb: f.tolist() for limb, f in self.commanded_forces.items()},
         }
 
 
@@ -398,6 +417,10 @@ class SegmentVerdict:
         measured_ratio_median: Median of those [-].
         max_joint_error: Largest body joint tracking error [rad] and ``worst_joint`` its name.
         max_base_error: Largest base position error [m].
+        force_gap: Largest distance between the contact force the engine applied on a
+            supporting limb and the one force control commanded it
+            (:meth:`ReplaySample.force_gaps`) [N], ``force_gap_limb`` that limb (NaN and None
+            under position control, which commands no force).
     """
 
     index: int
@@ -419,6 +442,8 @@ class SegmentVerdict:
     max_base_error: float
     torque_need: float = math.nan
     torque_joint: str | None = None
+    force_gap: float = math.nan
+    force_gap_limb: str | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -435,6 +460,7 @@ class SegmentVerdict:
             "max_joint_error": self.max_joint_error, "worst_joint": self.worst_joint,
             "max_base_error": self.max_base_error,
             "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
+            "force_gap": _ratio_json(self.force_gap), "force_gap_limb": self.force_gap_limb,
         }
 
 
@@ -454,6 +480,8 @@ class MoveVerdict:
         measured_ratio: Largest online ``lp`` ratio of the engine's contacts [-].
         friction_used: Largest friction use of a supporting limb in the engine [-].
         torque_need: Largest torque need of its segments [-], ``torque_joint`` its joint.
+        force_gap: Largest force gap of its segments (:attr:`SegmentVerdict.force_gap`) [N],
+            ``force_gap_limb`` its limb.
     """
 
     index: int
@@ -468,6 +496,8 @@ class MoveVerdict:
     friction_used: float
     torque_need: float = math.nan
     torque_joint: str | None = None
+    force_gap: float = math.nan
+    force_gap_limb: str | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -480,6 +510,7 @@ class MoveVerdict:
             "measured_ratio": _ratio_json(self.measured_ratio),
             "friction_used": _ratio_json(self.friction_used),
             "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
+            "force_gap": _ratio_json(self.force_gap), "force_gap_limb": self.force_gap_limb,
         }
 
 

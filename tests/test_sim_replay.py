@@ -330,6 +330,35 @@ def _verdict(phase: Phase, touching: dict, away_since: dict, pad_errors: dict | 
     return failure
 
 
+def _forces_sample(pad_errors: dict, engine: dict, commanded: dict) -> ReplaySample:
+    return ReplaySample(time=1.0, plan_time=1.0, segment=0, phase="track", base_error=0.0,
+                        base_angle_error=0.0, joint_errors=np.zeros(1), strength_ratio=0.5,
+                        touching={}, body_contacts=(), pad_errors=pad_errors,
+                        engine_forces={k: np.array(v, float) for k, v in engine.items()},
+                        commanded_forces={k: np.array(v, float) for k, v in commanded.items()})
+
+
+def test_force_gaps_are_those_of_supporting_limbs_with_a_command():
+    """A supporting limb's gap is |engine - commanded| (3-4-5: 50 N), one the engine does not
+    touch counts its whole command (100 N), a limb outside the support counts not at all;
+    under position control (no command) there is no gap."""
+    from sim.replay import _largest_gap
+
+    sample = _forces_sample({"left_foot": 0.0, "right_foot": 0.0, "left_hand": 0.0},
+                            {"left_foot": [30.0, 0.0, 200.0], "right_hand": [0.0, 0.0, 90.0]},
+                            {"left_foot": [0.0, 40.0, 200.0], "right_foot": [0.0, 0.0, 100.0],
+                             "right_hand": [0.0, 0.0, 500.0]})
+    assert sample.force_gaps() == {"left_foot": pytest.approx(50.0),
+                                   "right_foot": pytest.approx(100.0)}
+    quieter = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]},
+                             {"left_foot": [0.0, 0.0, 20.0]})
+    assert _largest_gap([quieter, sample]) == (pytest.approx(100.0), "right_foot")
+    position = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]}, {})
+    gap, limb = _largest_gap([position])
+    assert math.isnan(gap) and limb is None
+    assert sample.to_dict()["commanded_forces"]["left_foot"] == [0.0, 40.0, 200.0]
+
+
 def test_an_unloaded_limb_may_float_clear_of_its_hold_only_while_it_is_released():
     """In an unload phase the limb being released may stop touching its hold (its load is
     off, and the lift after it is planned on the support without it); any other limb of the
@@ -499,6 +528,36 @@ def _check_friction_columns(result: dict, plan: Plan) -> None:
         assert segment["friction_used"] <= 1.05
 
 
+def _check_force_gaps(result: dict, plan: Plan) -> None:
+    """Engine and commanded contact forces against Newton: with nothing else touching, the
+    engine's forces on the limbs sum to the weight, within 1 % at the median sample and 2 %
+    at rest in the final hold (the base barely accelerates); the commanded ones sum to it
+    exactly (each is a balanced static distribution, or a blend of two). The force gaps are
+    the largest |engine - commanded| of a supporting limb, recomputed from the samples."""
+    weight = np.array([0.0, 0.0, plan.mass * GRAVITY])
+    samples = result["samples"]
+
+    def off(forces: dict) -> float:
+        total = sum((np.asarray(f) for f in forces.values()), np.zeros(3))
+        return float(np.linalg.norm(total - weight) / weight[2])
+
+    alone = [s for s in samples if not s["body_contacts"]]
+    assert len(alone) == len(samples)
+    assert np.median([off(s["engine_forces"]) for s in alone]) <= 0.01
+    assert max(off(s["engine_forces"]) for s in alone if s["phase"] == "final") <= 0.02
+    assert all(off(s["commanded_forces"]) <= 1e-9 for s in samples)
+    for segment in result["segments"]:
+        gaps = [(float(np.linalg.norm(np.subtract(s["engine_forces"].get(limb, [0, 0, 0]),
+                                                  commanded))), limb)
+                for s in samples if s["segment"] == segment["index"]
+                for limb, commanded in s["commanded_forces"].items() if limb in s["pad_errors"]]
+        gap, limb = max(gaps)
+        assert segment["force_gap"] == pytest.approx(gap) and segment["force_gap_limb"] == limb
+        assert 0.0 < gap < weight[2]
+    gap = max(s["force_gap"] for s in result["segments"])
+    assert result["moves"][0]["force_gap"] == pytest.approx(gap)
+
+
 @pytest.mark.slow
 def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     import imageio.v2 as imageio
@@ -529,6 +588,7 @@ def test_fixture_move_replays_to_completion(tmp_path, foot_move, capsys):
     weight = foot_move.mass * GRAVITY
     assert samples[-1]["forces"]["left_foot"][0] >= 0.05 * weight
     _check_friction_columns(result, foot_move)
+    _check_force_gaps(result, foot_move)
     assert plot.stat().st_size > 0
     frames = sum(1 for _ in imageio.get_reader(str(video)))
     assert frames >= 25 * foot_move.duration

@@ -239,6 +239,7 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
             moves=[{"index": m.index, "limb": m.limb, "status": m.status,
                     "friction_need": m.friction_need, "predicted_ratio": m.predicted_ratio,
                     "measured_ratio": m.measured_ratio, "friction_used": m.friction_used,
+                    "force_gap": m.force_gap, "force_gap_limb": m.force_gap_limb,
                     "failure": None if m.failure is None else m.failure.reason}
                    for m in outcome.moves])
         done = sum(m["status"] == "completed" for m in row["moves"])
@@ -280,7 +281,7 @@ def _completion(console, status, overrides_list, *, seeds: int, workers: int | N
 def completion_tables(rows: list[dict], variant_count: int, seeds: int):
     """The completion part's tables (per climb, failed moves, per variant, per friction need)
     and its summary line, from the rows of :func:`climb_in_physics`."""
-    from rung.cli.common import add_row, table
+    from rung.cli.common import add_row, force_gap_text, table
 
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
@@ -294,9 +295,9 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
     failures = table(
         "moves that failed in physics: predicted (plan) vs measured (engine)",
         ("variant", "plan seed", "move", "limb", "predicted ratio", "measured ratio",
-         "friction need", "friction used", "failure"),
+         "friction need", "friction used", "force gap [N]", "failure"),
         right=("plan seed", "move", "predicted ratio", "measured ratio", "friction need",
-               "friction used"),
+               "friction used", "force gap [N]"),
     )
     bins = [f"need <= {NEED_BINS[0]:g}"] + [
         f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
@@ -322,7 +323,9 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
                 add_row(failures, row["label"], row["seed"], move["index"] + 1,
                         move["limb"] or "-", _ratio(move["predicted_ratio"]),
                         _ratio(move["measured_ratio"]), _ratio(move["friction_need"]),
-                        _ratio(move["friction_used"]), (move["failure"] or "")[:90])
+                        _ratio(move["friction_used"]),
+                        force_gap_text(move.get("force_gap"), move.get("force_gap_limb")),
+                        (move["failure"] or "")[:90])
         done = sum(m["status"] == "completed" for m in moves)
         add_row(climbs, row["label"], row["seed"], "yes", len(moves),
                 f"{row['plan_duration']:.1f}", f"{row['planning']:.0f}",

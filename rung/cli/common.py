@@ -147,3 +147,11 @@ def add_row(table, *cells) -> None:
     from rich.text import Text
 
     table.add_row(*(Text(str(cell)) for cell in cells))
+
+
+def force_gap_text(gap, limb) -> str:
+    """A replay's force gap cell: ``"32 right_foot"`` [N], or ``-`` when none was commanded
+    (position servos; NaN or None)."""
+    if gap is None or gap != gap:  # NaN
+        return "-"
+    return f"{gap:.0f} {limb}"

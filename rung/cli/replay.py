@@ -165,7 +165,7 @@ def _torque(value: float, joint: str | None) -> str:
 def print_summary(result, plan) -> None:
     from rich.console import Console
 
-    from rung.cli.common import add_row, table
+    from rung.cli.common import add_row, force_gap_text, table
 
     console = Console()
     console = Console(width=max(console.width, 170))  # the tables are wide; never squeeze
@@ -175,9 +175,10 @@ def print_summary(result, plan) -> None:
         f"moves: predicted (plan) vs measured (engine) lp strength ratio and friction, finger "
         f"torque {result.finger_torque:g} N m{grip_note}",
         ("move", "limb", "segments", "status", "predicted", "predicted at torque",
-         "measured", "friction need", "friction used", "torque need", "failure"),
+         "measured", "friction need", "friction used", "torque need", "force gap [N]",
+         "failure"),
         right=("move", "predicted", "predicted at torque", "measured", "friction need",
-               "friction used", "torque need"),
+               "friction used", "torque need", "force gap [N]"),
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
@@ -186,22 +187,26 @@ def print_summary(result, plan) -> None:
                 move.status, _ratio(move.predicted_ratio),
                 _ratio(move.predicted_ratio_at_torque), _ratio(move.measured_ratio),
                 _ratio(move.friction_need), _ratio(move.friction_used),
-                _torque(move.torque_need, move.torque_joint), failure)
+                _torque(move.torque_need, move.torque_joint),
+                force_gap_text(move.force_gap, move.force_gap_limb), failure)
     console.print(moves)
     console.print("friction need: the least share of each mu the plan's supports need "
                   "(1: all of it); friction used: the largest |friction| / (mu normal) of a "
                   "supporting limb in the engine (1: sliding); torque need: the least share "
                   "of the body joints' torque limits with which the plan's supports hold the "
-                  "posture statically, and its joint (above 1: the joints cannot)",
+                  "posture statically, and its joint (above 1: the joints cannot); force gap: "
+                  "the largest |engine - commanded| contact force of a supporting limb, and "
+                  "its limb (force control; '-' under position servos)",
                   markup=False)
     segments = table(
         "segments",
         ("segment", "kind", "limb", "move", "status", "start [s]", "end [s]", "predicted",
          "at torque", "measured max", "measured median", "friction need", "friction used",
-         "torque need", "joint error [rad]", "worst joint", "base error [mm]"),
+         "torque need", "force gap [N]", "joint error [rad]", "worst joint",
+         "base error [mm]"),
         right=("segment", "move", "start [s]", "end [s]", "predicted", "at torque",
                "measured max", "measured median", "friction need", "friction used",
-               "torque need", "joint error [rad]", "base error [mm]"),
+               "torque need", "force gap [N]", "joint error [rad]", "base error [mm]"),
     )
     for s in result.segments:
         add_row(segments, s.index + 1, s.kind, s.moving_limb or "-",
@@ -211,7 +216,7 @@ def print_summary(result, plan) -> None:
                 _ratio(s.predicted_ratio_at_torque), _ratio(s.measured_ratio),
                 _ratio(s.measured_ratio_median), _ratio(s.friction_need),
                 _ratio(s.friction_used), _torque(s.torque_need, s.torque_joint),
-                f"{s.max_joint_error:.4f}",
+                force_gap_text(s.force_gap, s.force_gap_limb), f"{s.max_joint_error:.4f}",
                 s.worst_joint or "-", f"{s.max_base_error * 1e3:.1f}")
     console.print(segments)
     settings = table("settings and thresholds", ("setting", "value", "reason"))
