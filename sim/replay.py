@@ -249,11 +249,16 @@ def torque_needs(plan, scene, grip: float):
     return segment_torque_needs(plan, scene, _at_grip(grip))
 
 
-def _largest_gap(samples) -> tuple[float, str | None]:
-    """The largest force gap (:meth:`ReplaySample.force_gaps`) over ``samples`` [N] and its
-    limb; (NaN, None) when no sample has a commanded force."""
-    gaps = [(gap, limb) for sample in samples for limb, gap in sample.force_gaps().items()]
-    return max(gaps) if gaps else (math.nan, None)
+def _largest_gap(samples) -> tuple[float, str | None, float]:
+    """The largest force gap (:meth:`ReplaySample.force_gaps`) over ``samples`` [N], its
+    limb, and the median over the samples of their largest gap [N]; (NaN, None, NaN) when no
+    sample has a commanded force."""
+    peaks = [max((gap, limb) for limb, gap in gaps.items())
+             for gaps in map(ReplaySample.force_gaps, samples) if gaps]
+    if not peaks:
+        return math.nan, None, math.nan
+    gap, limb = max(peaks)
+    return gap, limb, float(np.median([gap for gap, _ in peaks]))
 
 
 def _friction_used(samples) -> float:
@@ -832,7 +837,7 @@ class _Runner:
                 status = "completed"
             ratios = [s.strength_ratio for s in own if not math.isnan(s.strength_ratio)]
             worst = max(own, key=lambda s: s.joint_error, default=None)
-            gap, gap_limb = _largest_gap(own)
+            gap, gap_limb, gap_median = _largest_gap(own)
             verdicts.append(SegmentVerdict(
                 index=index, kind=segment.kind, moving_limb=segment.moving_limb,
                 move=moves_table.get(index), status=status,
@@ -848,7 +853,7 @@ class _Runner:
                 if worst is not None and len(worst.joint_errors) else None,
                 max_base_error=max((s.base_error for s in own), default=0.0),
                 torque_need=torque_need[index].share, torque_joint=torque_need[index].joint,
-                force_gap=gap, force_gap_limb=gap_limb,
+                force_gap=gap, force_gap_limb=gap_limb, force_gap_median=gap_median,
             ))
         move_verdicts = []
         for k, (limb, first, last) in enumerate(self._move_list):
@@ -860,6 +865,8 @@ class _Runner:
             measured = [v.measured_ratio for v in parts if not math.isnan(v.measured_ratio)]
             used = [v.friction_used for v in parts if not math.isnan(v.friction_used)]
             heaviest = max(parts, key=lambda v: v.torque_need)
+            _, _, gap_median = _largest_gap(
+                [s for index in range(first, last + 1) for s in by_segment.get(index, ())])
             widest = max(parts, key=lambda v: -1.0 if math.isnan(v.force_gap) else v.force_gap)
             move_verdicts.append(MoveVerdict(
                 index=k, limb=limb, segments=(first, last), status=status,
@@ -871,6 +878,7 @@ class _Runner:
                 friction_used=max(used) if used else math.nan,
                 torque_need=heaviest.torque_need, torque_joint=heaviest.torque_joint,
                 force_gap=widest.force_gap, force_gap_limb=widest.force_gap_limb,
+                force_gap_median=gap_median,
             ))
         completed = failure is None and bool(samples) and (
             samples[-1].time >= self.timeline.duration - 1e-6)

@@ -420,7 +420,9 @@ class SegmentVerdict:
         force_gap: Largest distance between the contact force the engine applied on a
             supporting limb and the one force control commanded it
             (:meth:`ReplaySample.force_gaps`) [N], ``force_gap_limb`` that limb (NaN and None
-            under position control, which commands no force).
+            under position control, which commands no force); the peak, touch-downs included.
+        force_gap_median: Median over its samples of their largest force gap [N] (NaN under
+            position control).
     """
 
     index: int
@@ -444,6 +446,7 @@ class SegmentVerdict:
     torque_joint: str | None = None
     force_gap: float = math.nan
     force_gap_limb: str | None = None
+    force_gap_median: float = math.nan
 
     def to_dict(self) -> dict:
         return {
@@ -461,6 +464,7 @@ class SegmentVerdict:
             "max_base_error": self.max_base_error,
             "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
             "force_gap": _ratio_json(self.force_gap), "force_gap_limb": self.force_gap_limb,
+            "force_gap_median": _ratio_json(self.force_gap_median),
         }
 
 
@@ -482,6 +486,7 @@ class MoveVerdict:
         torque_need: Largest torque need of its segments [-], ``torque_joint`` its joint.
         force_gap: Largest force gap of its segments (:attr:`SegmentVerdict.force_gap`) [N],
             ``force_gap_limb`` its limb.
+        force_gap_median: Median over its samples of their largest force gap [N].
     """
 
     index: int
@@ -498,6 +503,7 @@ class MoveVerdict:
     torque_joint: str | None = None
     force_gap: float = math.nan
     force_gap_limb: str | None = None
+    force_gap_median: float = math.nan
 
     def to_dict(self) -> dict:
         return {
@@ -511,6 +517,7 @@ class MoveVerdict:
             "friction_used": _ratio_json(self.friction_used),
             "torque_need": _ratio_json(self.torque_need), "torque_joint": self.torque_joint,
             "force_gap": _ratio_json(self.force_gap), "force_gap_limb": self.force_gap_limb,
+            "force_gap_median": _ratio_json(self.force_gap_median),
         }
 
 

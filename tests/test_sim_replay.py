@@ -352,10 +352,13 @@ def test_force_gaps_are_those_of_supporting_limbs_with_a_command():
                                    "right_foot": pytest.approx(100.0)}
     quieter = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]},
                              {"left_foot": [0.0, 0.0, 20.0]})
-    assert _largest_gap([quieter, sample]) == (pytest.approx(100.0), "right_foot")
+    # the peak and its limb; the median of each sample's largest gap (10, 100, 100 N)
+    assert _largest_gap([quieter, sample, sample]) == (pytest.approx(100.0), "right_foot",
+                                                       pytest.approx(100.0))
+    assert _largest_gap([quieter, quieter, sample])[2] == pytest.approx(10.0)
     position = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]}, {})
-    gap, limb = _largest_gap([position])
-    assert math.isnan(gap) and limb is None
+    gap, limb, median = _largest_gap([position])
+    assert math.isnan(gap) and limb is None and math.isnan(median)
     assert sample.to_dict()["commanded_forces"]["left_foot"] == [0.0, 40.0, 200.0]
 
 
@@ -554,6 +557,14 @@ def _check_force_gaps(result: dict, plan: Plan) -> None:
         gap, limb = max(gaps)
         assert segment["force_gap"] == pytest.approx(gap) and segment["force_gap_limb"] == limb
         assert 0.0 < gap < weight[2]
+        peaks: dict[float, float] = {}  # sample time -> its largest gap [N]
+        for s in samples:
+            for limb, commanded in s["commanded_forces"].items():
+                if s["segment"] == segment["index"] and limb in s["pad_errors"]:
+                    engine = s["engine_forces"].get(limb, [0, 0, 0])
+                    peaks[s["time"]] = max(peaks.get(s["time"], 0.0),
+                                           float(np.linalg.norm(np.subtract(engine, commanded))))
+        assert segment["force_gap_median"] == pytest.approx(np.median(list(peaks.values())))
     gap = max(s["force_gap"] for s in result["segments"])
     assert result["moves"][0]["force_gap"] == pytest.approx(gap)
 

@@ -240,6 +240,7 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
                     "friction_need": m.friction_need, "predicted_ratio": m.predicted_ratio,
                     "measured_ratio": m.measured_ratio, "friction_used": m.friction_used,
                     "force_gap": m.force_gap, "force_gap_limb": m.force_gap_limb,
+                    "force_gap_median": m.force_gap_median,
                     "failure": None if m.failure is None else m.failure.reason}
                    for m in outcome.moves])
         done = sum(m["status"] == "completed" for m in row["moves"])
@@ -295,9 +296,9 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
     failures = table(
         "moves that failed in physics: predicted (plan) vs measured (engine)",
         ("variant", "plan seed", "move", "limb", "predicted ratio", "measured ratio",
-         "friction need", "friction used", "force gap [N]", "failure"),
+         "friction need", "friction used", "force gap [N] median / peak", "failure"),
         right=("plan seed", "move", "predicted ratio", "measured ratio", "friction need",
-               "friction used", "force gap [N]"),
+               "friction used", "force gap [N] median / peak"),
     )
     bins = [f"need <= {NEED_BINS[0]:g}"] + [
         f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
@@ -324,7 +325,8 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
                         move["limb"] or "-", _ratio(move["predicted_ratio"]),
                         _ratio(move["measured_ratio"]), _ratio(move["friction_need"]),
                         _ratio(move["friction_used"]),
-                        force_gap_text(move.get("force_gap"), move.get("force_gap_limb")),
+                        force_gap_text(move.get("force_gap_median"), move.get("force_gap"),
+                                       move.get("force_gap_limb")),
                         (move["failure"] or "")[:90])
         done = sum(m["status"] == "completed" for m in moves)
         add_row(climbs, row["label"], row["seed"], "yes", len(moves),

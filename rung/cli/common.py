@@ -149,9 +149,9 @@ def add_row(table, *cells) -> None:
     table.add_row(*(Text(str(cell)) for cell in cells))
 
 
-def force_gap_text(gap, limb) -> str:
-    """A replay's force gap cell: ``"32 right_foot"`` [N], or ``-`` when none was commanded
-    (position servos; NaN or None)."""
-    if gap is None or gap != gap:  # NaN
+def force_gap_text(median, peak, limb) -> str:
+    """A replay's force gap cell, median / peak [N] and the peak's limb: ``"27 / 238
+    right_foot"``, or ``-`` when no force was commanded (position servos; NaN or None)."""
+    if peak is None or peak != peak:  # NaN
         return "-"
-    return f"{gap:.0f} {limb}"
+    return f"{median:.0f} / {peak:.0f} {limb}"

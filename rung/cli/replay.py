@@ -175,10 +175,10 @@ def print_summary(result, plan) -> None:
         f"moves: predicted (plan) vs measured (engine) lp strength ratio and friction, finger "
         f"torque {result.finger_torque:g} N m{grip_note}",
         ("move", "limb", "segments", "status", "predicted", "predicted at torque",
-         "measured", "friction need", "friction used", "torque need", "force gap [N]",
-         "failure"),
+         "measured", "friction need", "friction used", "torque need",
+         "force gap [N] median / peak", "failure"),
         right=("move", "predicted", "predicted at torque", "measured", "friction need",
-               "friction used", "torque need", "force gap [N]"),
+               "friction used", "torque need", "force gap [N] median / peak"),
     )
     for move in result.moves:
         failure = "" if move.failure is None else move.failure.reason
@@ -188,7 +188,8 @@ def print_summary(result, plan) -> None:
                 _ratio(move.predicted_ratio_at_torque), _ratio(move.measured_ratio),
                 _ratio(move.friction_need), _ratio(move.friction_used),
                 _torque(move.torque_need, move.torque_joint),
-                force_gap_text(move.force_gap, move.force_gap_limb), failure)
+                force_gap_text(move.force_gap_median, move.force_gap,
+                               move.force_gap_limb), failure)
     console.print(moves)
     console.print("friction need: the least share of each mu the plan's supports need "
                   "(1: all of it); friction used: the largest |friction| / (mu normal) of a "
@@ -202,11 +203,12 @@ def print_summary(result, plan) -> None:
         "segments",
         ("segment", "kind", "limb", "move", "status", "start [s]", "end [s]", "predicted",
          "at torque", "measured max", "measured median", "friction need", "friction used",
-         "torque need", "force gap [N]", "joint error [rad]", "worst joint",
+         "torque need", "force gap [N] median / peak", "joint error [rad]", "worst joint",
          "base error [mm]"),
         right=("segment", "move", "start [s]", "end [s]", "predicted", "at torque",
                "measured max", "measured median", "friction need", "friction used",
-               "torque need", "force gap [N]", "joint error [rad]", "base error [mm]"),
+               "torque need", "force gap [N] median / peak", "joint error [rad]",
+               "base error [mm]"),
     )
     for s in result.segments:
         add_row(segments, s.index + 1, s.kind, s.moving_limb or "-",
@@ -216,7 +218,8 @@ def print_summary(result, plan) -> None:
                 _ratio(s.predicted_ratio_at_torque), _ratio(s.measured_ratio),
                 _ratio(s.measured_ratio_median), _ratio(s.friction_need),
                 _ratio(s.friction_used), _torque(s.torque_need, s.torque_joint),
-                force_gap_text(s.force_gap, s.force_gap_limb), f"{s.max_joint_error:.4f}",
+                force_gap_text(s.force_gap_median, s.force_gap, s.force_gap_limb),
+                f"{s.max_joint_error:.4f}",
                 s.worst_joint or "-", f"{s.max_base_error * 1e3:.1f}")
     console.print(segments)
     settings = table("settings and thresholds", ("setting", "value", "reason"))
