@@ -196,8 +196,9 @@ def print_summary(result, plan) -> None:
                   "supporting limb in the engine (1: sliding); torque need: the least share "
                   "of the body joints' torque limits with which the plan's supports hold the "
                   "posture statically, and its joint (above 1: the joints cannot); force gap: "
-                  "the largest |engine - commanded| contact force of a supporting limb, and "
-                  "its limb (force control; '-' under position servos)",
+                  "|engine - commanded| contact force of the supporting limb furthest from "
+                  "its command, the median over the samples and the peak (touch-downs "
+                  "included) with its limb (force control; '-' under position servos)",
                   markup=False)
     segments = table(
         "segments",
