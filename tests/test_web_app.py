@@ -276,6 +276,13 @@ def test_configuration_map_and_replay_files(tmp_path):
                                "segments": [{"index": 0, "measured_ratio": -1}]}))
     with pytest.raises(ViewerInputError, match="measured_ratio = -1"):
         load_replay(bad, 2)
+    for field, value, words in (("force_gap", "inf", "a force >= 0"),
+                                 ("force_gap_median", -3, "a force >= 0"),
+                                 ("force_gap_limb", 7, "a limb name")):
+        bad.write_text(json.dumps({"completed": True, "reason": "ok",
+                                   "segments": [{"index": 0, field: value}]}))
+        with pytest.raises(ViewerInputError, match=rf"{field} = .*{words}"):
+            load_replay(bad, 2)
     bad.write_text(json.dumps({"segments": []}))
     with pytest.raises(ViewerInputError, match="completed = None"):
         load_replay(bad, 2)
@@ -329,7 +336,8 @@ def _replay_result(tmp_path: Path) -> Path:
         {"index": 0, "kind": "shift", "moving_limb": None, "status": "completed",
          "failure": None, "predicted_ratio": 0.206, "predicted_ratio_at_torque": 0.206,
          "measured_ratio": 0.31, "measured_ratio_median": 0.25, "friction_need": 0.42,
-         "friction_used": 0.97},
+         "friction_used": 0.97, "force_gap_median": 27.4, "force_gap": 238.5,
+         "force_gap_limb": "right_foot"},
         {"index": 1, "kind": "swing", "moving_limb": "left_foot", "status": "failed",
          "failure": {"kind": "lost_hold", "limb": "right_foot", "reason": reason},
          "predicted_ratio": 0.344, "predicted_ratio_at_torque": 0.35,
@@ -356,9 +364,9 @@ def test_replay_ratios_are_listed_next_to_the_plan(caged_scene, solver, server, 
         table = app.plan_panel.replay_table.content
         assert "did not complete: right_foot lost rung_2" in table
         assert ("| 1 | shift | - | 0.206 | 0.206 | 0.310 | 0.250 | 0.420 | 0.970 | "
-                "completed |") in table
-        # a replay file without the friction columns shows "-" for them
-        assert ("| 2 | swing | left_foot | 0.344 | 0.350 | inf | 0.900 | - | - | failed: "
+                "27 / 238 right_foot | completed |") in table
+        # a replay file without the friction and force columns shows "-" for them
+        assert ("| 2 | swing | left_foot | 0.344 | 0.350 | inf | 0.900 | - | - | - | failed: "
                 "right_foot lost rung_2 for 0.1 s |") in table
     finally:
         app.close()

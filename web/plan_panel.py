@@ -7,13 +7,19 @@ import html
 import math
 from collections.abc import Callable, Sequence
 
-from web.playback import MoveSummary, Replay, Timeline
+from web.playback import MoveSummary, Replay, ReplaySegment, Timeline
 
 
 def _ratio(value: float | None) -> str:
     if value is None:
         return "-"
     return f"{value:.3f}" if math.isfinite(value) else "inf"
+
+
+def _force_gap(item: ReplaySegment) -> str:
+    if item.force_gap is None or item.force_gap_median is None:
+        return "-"
+    return f"{item.force_gap_median:.0f} / {item.force_gap:.0f} {item.force_gap_limb or ''}"
 
 
 def moves_markdown(moves: Sequence[MoveSummary], current: int | None) -> str:
@@ -40,8 +46,8 @@ def replay_markdown(timeline: Timeline, replay: Replay) -> str:
     verdict = "completed" if replay.completed else "did not complete"
     lines = [f"Replay{torque}: {verdict}: {html.escape(replay.reason)}", "",
              "| segment | kind | limb | predicted | at torque | measured (max) | median | "
-             "friction need | friction used | status |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "friction need | friction used | force gap [N] median / peak | status |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for item in replay.segments:
         segment = timeline.plan.segments[item.segment]
         status = item.status + (f": {item.reason}" if item.reason else "")
@@ -50,7 +56,7 @@ def replay_markdown(timeline: Timeline, replay: Replay) -> str:
             f"{_ratio(item.predicted)} | {_ratio(item.predicted_at_torque)} | "
             f"{_ratio(item.measured)} | {_ratio(item.measured_median)} | "
             f"{_ratio(item.friction_need)} | {_ratio(item.friction_used)} | "
-            f"{html.escape(status).replace('|', '/') or '-'} |"
+            f"{_force_gap(item)} | {html.escape(status).replace('|', '/') or '-'} |"
         )
     return "\n".join(lines)
 

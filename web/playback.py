@@ -83,6 +83,10 @@ class ReplaySegment:
             files without it).
         friction_used: Largest friction use of a supporting limb in the engine (None when
             not measured).
+        force_gap_median: Median over the samples of the largest |engine - commanded|
+            contact force of a supporting limb [N] (None under position servos, or in replay
+            files without it).
+        force_gap: Its peak [N], and ``force_gap_limb`` the peak's limb.
     """
 
     segment: int
@@ -94,6 +98,9 @@ class ReplaySegment:
     reason: str = ""
     friction_need: float | None = None
     friction_used: float | None = None
+    force_gap_median: float | None = None
+    force_gap: float | None = None
+    force_gap_limb: str | None = None
 
 
 @dataclass(frozen=True)
@@ -240,13 +247,24 @@ def _ratio(path: str, value) -> float | None:
     return float(value)
 
 
+def _force(path: str, value) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+        math.isfinite(value) and value >= 0
+    ):
+        raise ViewerInputError(path, value, "a force >= 0 [N] or null")
+    return float(value)
+
+
 def load_replay(path: str | Path, segment_count: int) -> Replay:
     """Read the JSON that ``rung replay plan.json --json`` prints.
 
     Uses its ``completed``, ``reason``, ``finger_torque`` and, per entry of ``segments``,
     ``index``, ``status``, ``predicted_ratio``, ``predicted_ratio_at_torque``,
-    ``measured_ratio``, ``measured_ratio_median``, ``friction_need``, ``friction_used`` and
-    ``failure.reason``; other keys (the samples, the settings) are ignored.
+    ``measured_ratio``, ``measured_ratio_median``, ``friction_need``, ``friction_used``,
+    ``force_gap_median``, ``force_gap``, ``force_gap_limb`` and ``failure.reason``; other keys
+    (the samples, the settings) are ignored.
 
     Raises:
         ViewerInputError: the file is unreadable, not JSON, or a used field is malformed or
@@ -290,6 +308,9 @@ def load_replay(path: str | Path, segment_count: int) -> Replay:
             reason = str(failure.get("reason", ""))
         elif failure is not None:
             raise ViewerInputError(f"{where}.failure", failure, "an object or null")
+        gap_limb = item.get("force_gap_limb")
+        if gap_limb is not None and not isinstance(gap_limb, str):
+            raise ViewerInputError(f"{where}.force_gap_limb", gap_limb, "a limb name or null")
         segments.append(ReplaySegment(
             segment=index,
             status=str(item.get("status", "")),
@@ -302,6 +323,9 @@ def load_replay(path: str | Path, segment_count: int) -> Replay:
             reason=reason,
             friction_need=_ratio(f"{where}.friction_need", item.get("friction_need")),
             friction_used=_ratio(f"{where}.friction_used", item.get("friction_used")),
+            force_gap_median=_force(f"{where}.force_gap_median", item.get("force_gap_median")),
+            force_gap=_force(f"{where}.force_gap", item.get("force_gap")),
+            force_gap_limb=gap_limb,
         ))
     return Replay(completed=data["completed"], reason=str(data["reason"]),
                   finger_torque=None if torque is None else float(torque),
