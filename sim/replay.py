@@ -249,12 +249,16 @@ def torque_needs(plan, scene, grip: float):
     return segment_torque_needs(plan, scene, _at_grip(grip))
 
 
-def _largest_gap(samples) -> tuple[float, str | None, float]:
-    """The largest force gap (:meth:`ReplaySample.force_gaps`) over ``samples`` [N], its
-    limb, and the median over the samples of their largest gap [N]; (NaN, None, NaN) when no
-    sample has a commanded force."""
-    peaks = [max((gap, limb) for limb, gap in gaps.items())
-             for gaps in map(ReplaySample.force_gaps, samples) if gaps]
+def _gap_peaks(samples) -> list[tuple[float, str]]:
+    """Per sample with a commanded force: its largest force gap
+    (:meth:`ReplaySample.force_gaps`) [N] and that limb."""
+    return [max((gap, limb) for limb, gap in gaps.items())
+            for gaps in map(ReplaySample.force_gaps, samples) if gaps]
+
+
+def _largest_gap(peaks) -> tuple[float, str | None, float]:
+    """The largest of the samples' gap ``peaks`` (:func:`_gap_peaks`) [N], its limb, and
+    their median [N]; (NaN, None, NaN) when no sample has a commanded force."""
     if not peaks:
         return math.nan, None, math.nan
     gap, limb = max(peaks)
@@ -407,8 +411,8 @@ class _Runner:
             #: A limb pressing with this much is loaded: its friction use is measured [N].
             self.loaded_force = settings.loaded_limb * robot.mass * GRAVITY
             self.links_of = {name: set(limb.contact_links) for name, limb in robot.limbs.items()}
-            #: limb -> the contact force force control commanded at the last control step,
-            #: on the robot, world frame [N]
+            #: limb -> the wrench force control commanded at the last control step (force on
+            #: the robot [N], world frame, then its moment [N m]); read by the samples
             self.commanded: dict[str, np.ndarray] = {}
             self.control = None
             if settings.control == "force":
@@ -551,7 +555,7 @@ class _Runner:
         for limb in [*a, *(limb for limb in b if limb not in a)]:
             wrenches[limb] = ((1.0 - weight) * a.get(limb, np.zeros(6))
                               + weight * b.get(limb, np.zeros(6)))
-        self.commanded = {limb: wrench[:3].copy() for limb, wrench in wrenches.items()}
+        self.commanded = wrenches  # a new dict every step: the samples read its forces
         self.control.apply(targets[self.torque_slots], velocities[self.torque_slots],
                            wrenches)
 
@@ -703,7 +707,8 @@ class _Runner:
             touching={limb: tuple(sorted(v)) for limb, v in touching.items()},
             body_contacts=tuple(sorted(body)), pad_errors=pad_errors, forces=forces,
             friction_use=friction_use, com=sim.center_of_mass(), plan_com=plan_com,
-            engine_forces=engine_forces, commanded_forces=dict(self.commanded),
+            engine_forces=engine_forces,
+            commanded_forces={limb: w[:3].copy() for limb, w in self.commanded.items()},
         )
 
     def _forces(self) -> tuple[dict[str, tuple[float, float]], dict[str, float],
@@ -826,6 +831,7 @@ class _Runner:
             spans[phase.segment][1] = phase.end
         end_time = samples[-1].time if samples else 0.0
         verdicts = []
+        gap_peaks: dict[int, list[tuple[float, str]]] = {}  # per segment: each sample's peak
         for index, segment in enumerate(plan.segments):
             own = by_segment.get(index, [])
             start, end = spans[index]
@@ -837,7 +843,8 @@ class _Runner:
                 status = "completed"
             ratios = [s.strength_ratio for s in own if not math.isnan(s.strength_ratio)]
             worst = max(own, key=lambda s: s.joint_error, default=None)
-            gap, gap_limb, gap_median = _largest_gap(own)
+            gap_peaks[index] = _gap_peaks(own)
+            gap, gap_limb, gap_median = _largest_gap(gap_peaks[index])
             verdicts.append(SegmentVerdict(
                 index=index, kind=segment.kind, moving_limb=segment.moving_limb,
                 move=moves_table.get(index), status=status,
@@ -865,9 +872,8 @@ class _Runner:
             measured = [v.measured_ratio for v in parts if not math.isnan(v.measured_ratio)]
             used = [v.friction_used for v in parts if not math.isnan(v.friction_used)]
             heaviest = max(parts, key=lambda v: v.torque_need)
-            _, _, gap_median = _largest_gap(
-                [s for index in range(first, last + 1) for s in by_segment.get(index, ())])
-            widest = max(parts, key=lambda v: -1.0 if math.isnan(v.force_gap) else v.force_gap)
+            gap, gap_limb, gap_median = _largest_gap(
+                [peak for index in range(first, last + 1) for peak in gap_peaks[index]])
             move_verdicts.append(MoveVerdict(
                 index=k, limb=limb, segments=(first, last), status=status,
                 failure=failure if status == "failed" else None,
@@ -877,8 +883,7 @@ class _Runner:
                 measured_ratio=max(measured) if measured else math.nan,
                 friction_used=max(used) if used else math.nan,
                 torque_need=heaviest.torque_need, torque_joint=heaviest.torque_joint,
-                force_gap=widest.force_gap, force_gap_limb=widest.force_gap_limb,
-                force_gap_median=gap_median,
+                force_gap=gap, force_gap_limb=gap_limb, force_gap_median=gap_median,
             ))
         completed = failure is None and bool(samples) and (
             samples[-1].time >= self.timeline.duration - 1e-6)

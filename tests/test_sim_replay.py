@@ -342,7 +342,7 @@ def test_force_gaps_are_those_of_supporting_limbs_with_a_command():
     """A supporting limb's gap is |engine - commanded| (3-4-5: 50 N), one the engine does not
     touch counts its whole command (100 N), a limb outside the support counts not at all;
     under position control (no command) there is no gap."""
-    from sim.replay import _largest_gap
+    from sim.replay import _gap_peaks, _largest_gap
 
     sample = _forces_sample({"left_foot": 0.0, "right_foot": 0.0, "left_hand": 0.0},
                             {"left_foot": [30.0, 0.0, 200.0], "right_hand": [0.0, 0.0, 90.0]},
@@ -353,11 +353,12 @@ def test_force_gaps_are_those_of_supporting_limbs_with_a_command():
     quieter = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]},
                              {"left_foot": [0.0, 0.0, 20.0]})
     # the peak and its limb; the median of each sample's largest gap (10, 100, 100 N)
-    assert _largest_gap([quieter, sample, sample]) == (pytest.approx(100.0), "right_foot",
-                                                       pytest.approx(100.0))
-    assert _largest_gap([quieter, quieter, sample])[2] == pytest.approx(10.0)
+    assert _largest_gap(_gap_peaks([quieter, sample, sample])) == (
+        pytest.approx(100.0), "right_foot", pytest.approx(100.0))
+    assert _largest_gap(_gap_peaks([quieter, quieter, sample]))[2] == pytest.approx(10.0)
     position = _forces_sample({"left_foot": 0.0}, {"left_foot": [0.0, 0.0, 10.0]}, {})
-    gap, limb, median = _largest_gap([position])
+    assert _gap_peaks([position]) == []
+    gap, limb, median = _largest_gap(_gap_peaks([position]))
     assert math.isnan(gap) and limb is None and math.isnan(median)
     assert sample.to_dict()["commanded_forces"]["left_foot"] == [0.0, 40.0, 200.0]
 
