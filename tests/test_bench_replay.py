@@ -45,8 +45,9 @@ def _text(renderable) -> str:
 
 
 def test_completion_tables_count_climbs_moves_and_failures():
-    tables, summary = completion_tables(ROWS, 2, 2)
+    tables, summary = completion_tables(ROWS, 2, range(1, 3))
     climbs, failures, per_variant, by_need = map(_text, tables)
+    assert "plan seeds 1-2" in " ".join(climbs.split())
     assert summary == ("force control: completion in physics: 2/3 planned climbs (67 %; "
                        "target 90 %); 3/4 climbs planned")
     # The failed move, with its predicted ratio and friction need.
@@ -71,8 +72,8 @@ def test_fresh_processes_run_each_task_in_a_process_of_its_own():
     assert run_tasks(os.getpid, [(), ()], workers=1) == [os.getpid()] * 2
 
 
-@pytest.mark.parametrize("option", [["--seeds", "2"], ["--workers", "1"], ["--diagnose"],
-                                    ["--plans", "out"]])
+@pytest.mark.parametrize("option", [["--seeds", "2"], ["--first-seed", "3"], ["--workers", "1"],
+                                    ["--diagnose"], ["--plans", "out"]])
 def test_replay_options_are_refused_for_other_benchmarks(option, capsys):
     assert main(["bench", "stability", *option]) == 2
     assert (f"{option[0]} applies to the replay benchmark only, not to 'stability'"
@@ -85,6 +86,35 @@ def test_seeds_out_of_range_are_refused(value, capsys):
         main(["bench", "replay", "--seeds", value])
     assert info.value.code == 2
     assert "--seeds" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "1000001", "three"])
+def test_a_first_seed_out_of_range_is_refused(value, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["bench", "replay", "--first-seed", value])
+    assert info.value.code == 2
+    assert "--first-seed" in capsys.readouterr().err
+
+
+def test_the_first_seed_moves_every_climb_to_its_seeds(monkeypatch):
+    """--first-seed S --seeds K plans every variant with seeds S .. S + K - 1 (the tasks the
+    pool gets, read back), and the tables name them."""
+    import rung.bench.replay as bench
+
+    sent = []
+
+    def fake_run_tasks(function, tasks, **options):
+        sent.extend(tasks)
+        return [{"label": task[1], "seed": task[2], "planned": False, "planning": 0.0,
+                 "reason": "not planned"} for task in tasks]
+
+    monkeypatch.setattr("sim.pool.run_tasks", fake_run_tasks)
+    console = Console(width=200, record=True)
+    bench._completion(console, console, [(), ("ladder.rung_spacing=0.3",)],
+                      seeds=range(3, 5), workers=1, plans=None)
+    assert [(task[1], task[2]) for task in sent] == [("default", 3), ("default", 4),
+                                                      ("v1", 3), ("v1", 4)]
+    assert "plan seeds 3-4" in " ".join(console.export_text().split())
 
 
 def test_a_plans_folder_that_is_a_file_is_refused(tmp_path, capsys):

@@ -11,14 +11,15 @@
 2. Completion of planned climbs: ``--repeats N`` seeded variants of the default caged ladder
    (the first is the default itself; the others draw rung spacing 0.25-0.36 m, rung diameter
    25-45 mm, cage clearance 0.69-0.76 m and cage start 2.0-2.4 m), each planned with
-   ``--seeds K`` OMPL seeds (1 .. K) from the ground to both feet on rung 4 with
-   ``planner.ClimbPlanner``, each move at 0.8 and then 0.9 of the friction where it can be
-   (:data:`RESERVE`, as ``make demo`` plans), and replayed whole at the robot file's finger
-   torque under force control. Each climb runs in a fresh process (OMPL takes one seed per
-   process), ``--workers W`` at a time (default: every core). Tables: every climb, every move
-   that failed in physics with its predicted strength ratio, its friction need and the
-   measured ratio (so the gap between plan and physics is measured), completion per variant,
-   and the moves that ran by the friction they need. At most :data:`MAX_VARIANTS` variants.
+   ``--seeds K`` OMPL seeds (1 .. K, or S .. S + K - 1 with ``--first-seed S``) from the
+   ground to both feet on rung 4 with ``planner.ClimbPlanner``, each move at 0.8 and then
+   0.9 of the friction where it can be (:data:`RESERVE`, as ``make demo`` plans), and
+   replayed whole at the robot file's finger torque under force control. Each climb runs in
+   a fresh process (OMPL takes one seed per process), ``--workers W`` at a time (default:
+   every core). Tables: every climb, every move that failed in physics with its predicted
+   strength ratio, its friction need and the measured ratio (so the gap between plan and
+   physics is measured), completion per variant, and the moves that ran by the friction they
+   need. At most :data:`MAX_VARIANTS` variants.
 3. With ``--diagnose``: each variant's climb (planned in this process) replayed whole under
    each of :data:`CONFIGURATIONS` (force control, the default; force control with the
    least-friction load sharing; stiff position servos, the baseline), and then move by move
@@ -119,12 +120,12 @@ def _convergence(scene, q, settings) -> dict[int, list[float]]:
     return samples
 
 
-def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
+def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, workers: int | None = None,
         diagnose: bool = False, plans: str | None = None) -> None:
     """``rung bench replay``: ``repeats`` caps the variants (at :data:`MAX_VARIANTS`), each
-    planned with ``seeds`` OMPL seeds; the climbs run on ``workers`` processes (default: every
-    core), their plans written to the folder ``plans`` when given; ``diagnose`` adds every
-    configuration and every move alone, serially."""
+    planned with ``seeds`` OMPL seeds from ``first_seed`` on; the climbs run on ``workers``
+    processes (default: every core), their plans written to the folder ``plans`` when given;
+    ``diagnose`` adds every configuration and every move alone, serially."""
     from rich.console import Console
 
     from rung.cli.common import add_row, import_quietly, table
@@ -187,7 +188,8 @@ def run(*, repeats: int, seeds: int = 1, workers: int | None = None,
     console.print(convergence)
 
     drawn = variants(max(1, min(int(repeats), MAX_VARIANTS)))
-    _completion(console, status, drawn, seeds=seeds, workers=workers, plans=plans)
+    _completion(console, status, drawn, seeds=range(first_seed, first_seed + seeds),
+                workers=workers, plans=plans)
     if diagnose:
         _diagnose(console, status, drawn, settings_of)
 
@@ -254,23 +256,23 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
     return row
 
 
-def _completion(console, status, overrides_list, *, seeds: int, workers: int | None,
+def _completion(console, status, overrides_list, *, seeds: range, workers: int | None,
                 plans: str | None) -> None:
-    """Completion of planned climbs: every variant planned with each of ``seeds`` OMPL seeds
-    (1 .. seeds) and replayed whole under force control, the climbs spread over ``workers``
+    """Completion of planned climbs: every variant planned with each of the OMPL ``seeds``
+    and replayed whole under force control, the climbs spread over ``workers``
     processes (each plan written to the folder ``plans`` when given); tables per climb, per
     variant, per friction need, and every failed move."""
     from sim.pool import run_tasks
 
     tasks = [(overrides, "default" if not overrides else f"v{index}", seed, GOAL_RUNG, plans)
              for index, overrides in enumerate(overrides_list)
-             for seed in range(1, seeds + 1)]
+             for seed in seeds]
 
     def progress(done: int, total: int, label: str) -> None:
         status.print(f"{label}: {done}/{total}")
 
     status.print(f"replay bench: planning and replaying {len(tasks)} climbs "
-                 f"({len(overrides_list)} variants x {seeds} plan seeds)")
+                 f"({len(overrides_list)} variants x plan seeds {_seed_text(seeds)})")
     rows = run_tasks(climb_in_physics, tasks, workers=workers, progress=progress,
                      label="replay bench: climbs planned and replayed", fresh_processes=True)
     printed, summary = completion_tables(rows, len(overrides_list), seeds)
@@ -279,7 +281,11 @@ def _completion(console, status, overrides_list, *, seeds: int, workers: int | N
     console.print(summary, markup=False)
 
 
-def completion_tables(rows: list[dict], variant_count: int, seeds: int):
+def _seed_text(seeds: range) -> str:
+    return f"{seeds.start}" if len(seeds) == 1 else f"{seeds.start}-{seeds.stop - 1}"
+
+
+def completion_tables(rows: list[dict], variant_count: int, seeds: range):
     """The completion part's tables (per climb, failed moves, per variant, per friction need)
     and its summary line, from the rows of :func:`climb_in_physics`."""
     from rung.cli.common import add_row, force_gap_text, table
@@ -287,7 +293,7 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: int):
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
         f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed whole with force control "
-        f"({variant_count} variants drawn with seed {SEED}, plan seeds 1-{seeds})",
+        f"({variant_count} variants drawn with seed {SEED}, plan seeds {_seed_text(seeds)})",
         ("variant", "plan seed", "planned", "moves", "plan [s]", "planning [s]", "completed",
          "moves completed", "largest friction need", "replay RTF", "outcome"),
         right=("plan seed", "moves", "plan [s]", "planning [s]", "moves completed",

@@ -21,8 +21,11 @@ MAX_REPEATS = 1_000_000
 #: Most plan seeds per variant of ``rung bench replay`` (each is a climb planned and replayed:
 #: minutes).
 MAX_SEEDS = 20
+#: Largest first plan seed of ``rung bench replay`` (OMPL takes any positive seed; this keeps
+#: the plan files' names short).
+MAX_FIRST_SEED = 1_000_000
 #: Options only ``rung bench replay`` takes (when not given, its ``run`` has the defaults).
-REPLAY_OPTIONS = ("seeds", "workers", "diagnose", "plans")
+REPLAY_OPTIONS = ("seeds", "first_seed", "workers", "diagnose", "plans")
 
 
 def add_parser(subparsers) -> None:
@@ -41,6 +44,11 @@ def add_parser(subparsers) -> None:
         "--seeds", type=bounded_int(1, MAX_SEEDS), default=None,
         help="replay only: plan seeds per variant, each climb planned and replayed "
         "(default 1)",
+    )
+    parser.add_argument(
+        "--first-seed", type=bounded_int(1, MAX_FIRST_SEED), default=None,
+        help="replay only: the first plan seed (default 1); the seeds are FIRST .. "
+        "FIRST + SEEDS - 1, so a later run can add seeds to an earlier one's",
     )
     parser.add_argument(
         "--workers", type=bounded_int(1, 256), default=None,
@@ -69,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     given = {name: getattr(args, name) for name in REPLAY_OPTIONS
              if getattr(args, name) is not None}
     if args.name != "replay" and given:
-        option = "--" + next(iter(given))
+        option = "--" + next(iter(given)).replace("_", "-")
         raise CommandLineError(f"{option} applies to the replay benchmark only, not to "
                                f"{args.name!r}")
     if "plans" in given:
