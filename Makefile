@@ -6,6 +6,10 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # SLOW=1 (set by .ci/run) also runs the slow physics, planning and browser tests
 SLOW ?= 0
+# Test files run on every core (pytest-xdist); a file stays on one worker, so its module
+# fixtures (planned climbs, loaded scenes) are built once. JOBS=1 runs them in one process.
+JOBS ?= auto
+PYTEST_PARALLEL := $(if $(filter 1,$(JOBS)),,-n $(JOBS) --dist loadfile)
 
 .PHONY: demo test lint bench clean
 
@@ -27,9 +31,9 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 ifeq ($(SLOW),1)
 	tools/install_chromium.sh
-	RUNG_SLOW=1 $(BIN)/python -m pytest
+	RUNG_SLOW=1 $(BIN)/python -m pytest $(PYTEST_PARALLEL) --durations=25
 else
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PYTEST_PARALLEL)
 endif
 
 bench: $(STAMP)
