@@ -177,12 +177,15 @@ def test_plan_is_deterministic_for_a_seed(tmp_path):
 @pytest.mark.slow
 def test_a_failed_move_writes_the_partial_plan_and_exits_1(tmp_path, capsys):
     out = tmp_path / "partial.json"
-    code = main(["plan", "--to-rung", "1", "--time-limit", "0.001", "--max-moves", "2",
+    # A budget of 1e-9 s is spent before any motion's first iteration (OMPL tests its
+    # termination condition before each one), so the first move's first motion fails
+    # whatever the machine's speed or the state of the process's random generator. (With
+    # 1 ms, a swing through its via point can connect in its first iteration, and did when
+    # other tests had drawn from OMPL's generator first.)
+    code = main(["plan", "--to-rung", "1", "--time-limit", "1e-9", "--max-moves", "2",
                  "--out", str(out)])
     assert code == 1
     err = capsys.readouterr().err
-    # Which segment runs out of time first depends on the machine's speed: a shift may or
-    # may not find its path within 1 ms, the swing never does.
     timed_out = re.compile(r"(shift|swing) failed \(timeout\)")
     assert "not planned" in err and timed_out.search(err), err
     data = json.loads(out.read_text())
