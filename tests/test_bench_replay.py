@@ -117,6 +117,15 @@ def test_the_first_seed_moves_every_climb_to_its_seeds(monkeypatch):
     assert "plan seeds 3-4" in " ".join(console.export_text().split())
 
 
+def test_the_command_line_passes_the_first_seed_to_the_bench(monkeypatch):
+    import rung.bench.replay as bench
+
+    received = {}
+    monkeypatch.setattr(bench, "run", lambda **options: received.update(options))
+    assert main(["bench", "replay", "--repeats", "2", "--seeds", "3", "--first-seed", "5"]) == 0
+    assert received == {"repeats": 2, "seeds": 3, "first_seed": 5}
+
+
 def test_a_plans_folder_that_is_a_file_is_refused(tmp_path, capsys):
     blocker = tmp_path / "plans"
     blocker.write_text("")
