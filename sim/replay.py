@@ -63,6 +63,7 @@ from sim.replay_verdicts import (
     ReplaySample,
     ReplaySettings,
     SegmentVerdict,
+    largest_slide,
 )
 
 __all__ = [
@@ -657,7 +658,7 @@ class _Runner:
             self._touch_down(t_after, phase, sample)
             if failure is None:
                 failure, away_since, tracking_since = self._check(
-                    sample, phase, away_since, tracking_since)
+                    sample, phase, away_since, tracking_since, samples)
                 if failure is not None:
                     logger.info("replay: %s", failure.reason)
                     stop_at = t_after + self.settings.after_failure
@@ -745,16 +746,19 @@ class _Runner:
                if forces[limb][0] >= self.loaded_force and capacity[limb] > 0.0}
         return forces, use, total
 
-    def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since):
+    def _check(self, sample: ReplaySample, phase: Phase, away_since, tracking_since,
+               samples=()):
+        """The first failure ``sample`` shows, if any; ``samples``: every sample so far
+        (``sample`` last), for where a slipped pad slid."""
         physics = self.settings.physics
         t = sample.time
         moves = self._move_of_segment()
 
-        def failed(kind, limb, reason, value, limit) -> ReplayFailure:
+        def failed(kind, limb, reason, value, limit, **slide) -> ReplayFailure:
             return ReplayFailure(kind=kind, time=t, plan_time=sample.plan_time,
                                  segment=phase.segment, move=moves.get(phase.segment),
                                  phase=phase.name, limb=limb, reason=reason,
-                                 value=float(value), limit=float(limit))
+                                 value=float(value), limit=float(limit), **slide)
 
         where = self._where(phase)
         away = {limb: since for limb, since in away_since.items() if limb in phase.support}
@@ -770,10 +774,19 @@ class _Runner:
                               t - since, physics.lost_after), away, tracking_since
         for limb, error in sample.pad_errors.items():
             if error > physics.slip_distance:
-                return failed("slipped", limb,
-                              f"{limb} slipped {error * 100:.1f} cm from its planned place "
-                              f"on {phase.support[limb]} at {t:.3f} s ({where})",
-                              error, physics.slip_distance), away, tracking_since
+                reason = (f"{limb} slipped {error * 100:.1f} cm from its planned place "
+                          f"on {phase.support[limb]} at {t:.3f} s ({where})")
+                slide = largest_slide(samples or (sample,), limb)
+                slid = {}
+                if slide is not None:
+                    segment, distance = slide
+                    slid = {"slid_segment": segment, "slid_move": moves.get(segment),
+                            "slid_distance": distance}
+                    if segment != phase.segment:
+                        reason += (f"; it slid furthest, {distance * 1000:.1f} mm, in "
+                                   f"{self._where_segment(segment)}")
+                return failed("slipped", limb, reason, error, physics.slip_distance,
+                              **slid), away, tracking_since
         if sample.base_error > physics.drift_limit:
             return failed("fell", None,
                           f"the base fell {sample.base_error * 100:.1f} cm from the plan's at "
@@ -810,13 +823,16 @@ class _Runner:
         return self._move_table
 
     def _where(self, phase: Phase) -> str:
-        segment = self.plan.segments[phase.segment]
-        move = self._move_of_segment().get(phase.segment)
+        text = self._where_segment(phase.segment)
+        return text if phase.name == "track" else f"{text}, {phase.name} phase"
+
+    def _where_segment(self, index: int) -> str:
+        segment = self.plan.segments[index]
+        move = self._move_of_segment().get(index)
         limb = segment.moving_limb or "no limb"
         # numbered from 1, as rung plan and the viewer number them
-        text = f"segment {phase.segment + 1} ({segment.kind} of {limb}"
-        text += f", move {move + 1})" if move is not None else ")"
-        return text if phase.name == "track" else f"{text}, {phase.name} phase"
+        text = f"segment {index + 1} ({segment.kind} of {limb}"
+        return text + (f", move {move + 1})" if move is not None else ")")
 
     def _result(self, samples, failure, predictions, grip, wall, simulated, steps):
         predicted_at_torque, friction_need, torque_need = predictions

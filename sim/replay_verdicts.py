@@ -272,6 +272,11 @@ class ReplayFailure:
         reason: One sentence a person can act on.
         value: The measured quantity ([m] or [rad] or [s]).
         limit: The bound it passed (same unit).
+        slid_segment: For ``slipped``, the segment in which the pad moved furthest from its
+            planned place (:func:`largest_slide`): a pad can creep past the slip distance
+            long after it slid (None for the other kinds).
+        slid_move: That segment's move (None when the plan has none for it).
+        slid_distance: How far the pad moved from its planned place in that segment [m].
     """
 
     kind: str
@@ -284,6 +289,9 @@ class ReplayFailure:
     reason: str
     value: float
     limit: float
+    slid_segment: int | None = None
+    slid_move: int | None = None
+    slid_distance: float | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in FAILURE_KINDS:
@@ -298,8 +306,31 @@ class ReplayFailure:
             "kind": self.kind, "time": self.time, "plan_time": self.plan_time,
             "segment": self.segment, "move": self.move, "phase": self.phase,
             "limb": self.limb, "reason": self.reason, "value": self.value,
-            "limit": self.limit,
+            "limit": self.limit, "slid_segment": self.slid_segment,
+            "slid_move": self.slid_move, "slid_distance": self.slid_distance,
         }
+
+
+def largest_slide(samples, limb: str) -> tuple[int, float] | None:
+    """The segment in which ``limb``'s pad moved furthest from its planned place, and how far
+    [m]: each segment gets the change of the pad's distance from the plan's between
+    consecutive samples of the limb's support (a sample without the limb in the support ends
+    a run; the next hold's first sample starts a new one), summed; the largest sum wins (the
+    earliest among equals). None when no two consecutive samples have the limb."""
+    growth: dict[int, float] = {}
+    previous = None
+    for sample in samples:
+        error = sample.pad_errors.get(limb)
+        if error is None:
+            previous = None
+            continue
+        if previous is not None:
+            growth[sample.segment] = growth.get(sample.segment, 0.0) + error - previous
+        previous = error
+    if not growth:
+        return None
+    segment = max(growth, key=growth.__getitem__)
+    return segment, growth[segment]
 
 
 @dataclass(frozen=True, eq=False)

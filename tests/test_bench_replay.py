@@ -14,10 +14,13 @@ from rung.cli import main
 from sim.pool import run_tasks
 
 
-def _move(index: int, status: str, need: float, failure: str | None = None) -> dict:
+def _move(index: int, status: str, need: float, failure: str | None = None,
+          slid: tuple | None = None) -> dict:
     return {"index": index, "limb": "left_hand", "status": status, "friction_need": need,
             "predicted_ratio": 0.5 + index / 100, "measured_ratio": 0.7,
-            "friction_used": 0.95, "failure": failure}
+            "friction_used": 0.95, "failure": failure,
+            "slid_move": None if slid is None else slid[0],
+            "slid_distance": None if slid is None else slid[1]}
 
 
 def _row(label: str, seed: int, moves: list[dict] | None, completed: bool = False) -> dict:
@@ -31,7 +34,8 @@ def _row(label: str, seed: int, moves: list[dict] | None, completed: bool = Fals
 
 ROWS = [
     _row("default", 1, [_move(0, "completed", 0.4), _move(1, "completed", 0.7)], True),
-    _row("default", 2, [_move(0, "completed", 0.79), _move(1, "failed", 0.91, "hand slid 2 cm"),
+    _row("default", 2, [_move(0, "completed", 0.79),
+                        _move(1, "failed", 0.91, "hand slid 2 cm", (0, 0.0164)),
                         _move(2, "not_run", 0.3)]),
     _row("v1", 1, None),
     _row("v1", 2, [_move(0, "completed", 0.85), _move(1, "completed", 0.5)], True),
@@ -53,6 +57,7 @@ def test_completion_tables_count_climbs_moves_and_failures():
     # The failed move, with its predicted ratio and friction need.
     assert "hand slid 2 cm" in failures and "0.510" in failures and "0.910" in failures
     assert failures.count("left_hand") == 1
+    assert "move 1 (16.4 mm)" in failures  # where the pad slid, not where it passed 2 cm
     assert "default" in per_variant and "1/2" in per_variant  # default: 1 of its 2 plans
     assert "1/1" in per_variant and "1/2" in per_variant  # v1: 1 of 1 planned, 1 of 2 tried
     # Moves that ran, binned by need, counted independently of the function.

@@ -31,7 +31,7 @@ from sim.replay import (
     replay,
 )
 from sim.replay_timeline import FINAL_STANCE, Phase, Timeline
-from sim.replay_verdicts import ReplaySample
+from sim.replay_verdicts import ReplaySample, largest_slide
 from sim.settings import SimSettings
 from stability import Contact, evaluate
 
@@ -384,6 +384,52 @@ def test_an_unloaded_limb_may_float_clear_of_its_hold_only_while_it_is_released(
         assert failure.limb == "left_foot"
     failure = _verdict(phase("unload", "left_foot"), touching, away, {"left_foot": 0.03})
     assert failure is not None and failure.kind == "slipped" and failure.limb == "left_foot"
+
+
+def _pad_sample(segment: int, errors: dict) -> ReplaySample:
+    return ReplaySample(time=1.0, plan_time=1.0, segment=segment, phase="track",
+                        base_error=0.0, base_angle_error=0.0, joint_errors=np.zeros(1),
+                        strength_ratio=0.5, touching={}, body_contacts=(), pad_errors=errors)
+
+
+def test_largest_slide_finds_the_segment_where_the_pad_moved():
+    """The right foot creeps 1 mm in segment 0, slides 12 mm in segment 1, comes back 1 mm in
+    segment 2 and passes 2 cm in segment 4; the left foot leaves the support in segment 3 and
+    comes back 30 mm off a new hold (no slide: a new run starts there)."""
+    right = {0: [0.0, 0.5, 1.0], 1: [4.0, 13.0], 2: [12.0], 3: [19.6], 4: [20.1]}
+    left = {0: [0.0, 0.0, 0.0], 1: [0.0, 0.0], 2: [0.0], 4: [30.0]}
+    samples = []
+    for segment, values in right.items():
+        for k, value in enumerate(values):
+            errors = {"right_foot": value * 1e-3}
+            if k < len(left.get(segment, ())):
+                errors["left_foot"] = left[segment][k] * 1e-3
+            samples.append(_pad_sample(segment, errors))
+    segment, distance = largest_slide(samples, "right_foot")
+    # by hand: segment 1 moves 1.0 -> 4.0 -> 13.0 mm (+12), segment 3 12.0 -> 19.6 (+7.6)
+    assert segment == 1 and distance == pytest.approx(12e-3)
+    assert largest_slide(samples, "left_foot") == (0, 0.0)
+    assert largest_slide(samples, "left_hand") is None
+    assert largest_slide(samples[:1], "right_foot") is None
+
+
+def test_a_slip_names_the_segment_where_the_pad_slid():
+    """A pad that slid in an earlier segment and passes the slip distance in a later one: the
+    failure is the later segment's, and it names where the pad slid, with how far."""
+    support = {"left_foot": "rung_2", "right_foot": "rung_2"}
+    earlier = [_pad_sample(5, {"left_foot": 0.0, "right_foot": e}) for e in (0.001, 0.017)]
+    now = _pad_sample(7, {"left_foot": 0.0, "right_foot": 0.0201})
+    runner = SimpleNamespace(settings=ReplaySettings(), joints=("j",),
+                             _move_of_segment=lambda: {5: 2, 7: 3},
+                             _where=lambda phase: "here",
+                             _where_segment=lambda index: f"segment {index + 1}")
+    failure, _, _ = _Runner._check(runner, now, Phase("track", 7, 0.0, 2.0, support, {}, None),
+                                   {}, None, [*earlier, now])
+    assert failure.kind == "slipped" and failure.limb == "right_foot" and failure.segment == 7
+    assert failure.slid_segment == 5 and failure.slid_move == 2
+    assert failure.slid_distance == pytest.approx(0.016)
+    assert "it slid furthest, 16.0 mm, in segment 6" in failure.reason
+    assert failure.to_dict()["slid_segment"] == 5
 
 
 def test_move_plan_keeps_one_move(caged_scene):

@@ -243,7 +243,9 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
                     "measured_ratio": m.measured_ratio, "friction_used": m.friction_used,
                     "force_gap": m.force_gap, "force_gap_limb": m.force_gap_limb,
                     "force_gap_median": m.force_gap_median,
-                    "failure": None if m.failure is None else m.failure.reason}
+                    "failure": None if m.failure is None else m.failure.reason,
+                    "slid_move": None if m.failure is None else m.failure.slid_move,
+                    "slid_distance": None if m.failure is None else m.failure.slid_distance}
                    for m in outcome.moves])
         done = sum(m["status"] == "completed" for m in row["moves"])
         summary = f"{done}/{len(row['moves'])} moves, {outcome.reason[:80]}"
@@ -281,6 +283,15 @@ def _completion(console, status, overrides_list, *, seeds: range, workers: int |
     console.print(summary, markup=False)
 
 
+def _slid_text(move: int | None, distance: float | None) -> str:
+    """Where a slipped pad slid furthest: its move (from 1) and how far [mm]; "-" for the
+    other failures."""
+    if distance is None:
+        return "-"
+    where = "no move" if move is None else f"move {move + 1}"
+    return f"{where} ({distance * 1000:.1f} mm)"
+
+
 def _seed_text(seeds: range) -> str:
     return f"{seeds.start}" if len(seeds) == 1 else f"{seeds.start}-{seeds.stop - 1}"
 
@@ -302,7 +313,8 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
     failures = table(
         "moves that failed in physics: predicted (plan) vs measured (engine)",
         ("variant", "plan seed", "move", "limb", "predicted ratio", "measured ratio",
-         "friction need", "friction used", "force gap [N] median / peak", "failure"),
+         "friction need", "friction used", "force gap [N] median / peak",
+         "slid furthest in", "failure"),
         right=("plan seed", "move", "predicted ratio", "measured ratio", "friction need",
                "friction used", "force gap [N] median / peak"),
     )
@@ -333,6 +345,7 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
                         _ratio(move["friction_used"]),
                         force_gap_text(move.get("force_gap_median"), move.get("force_gap"),
                                        move.get("force_gap_limb")),
+                        _slid_text(move.get("slid_move"), move.get("slid_distance")),
                         (move["failure"] or "")[:90])
         done = sum(m["status"] == "completed" for m in moves)
         add_row(climbs, row["label"], row["seed"], "yes", len(moves),
