@@ -242,10 +242,7 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
                     "friction_need": m.friction_need, "predicted_ratio": m.predicted_ratio,
                     "measured_ratio": m.measured_ratio, "friction_used": m.friction_used,
                     "force_gap": m.force_gap, "force_gap_limb": m.force_gap_limb,
-                    "force_gap_median": m.force_gap_median,
-                    "failure": None if m.failure is None else m.failure.reason,
-                    "slid_move": None if m.failure is None else m.failure.slid_move,
-                    "slid_distance": None if m.failure is None else m.failure.slid_distance}
+                    "force_gap_median": m.force_gap_median, **_failure_fields(m.failure)}
                    for m in outcome.moves])
         done = sum(m["status"] == "completed" for m in row["moves"])
         summary = f"{done}/{len(row['moves'])} moves, {outcome.reason[:80]}"
@@ -281,6 +278,15 @@ def _completion(console, status, overrides_list, *, seeds: range, workers: int |
     for each in printed:
         console.print(each)
     console.print(summary, markup=False)
+
+
+def _failure_fields(failure) -> dict:
+    """A move's failure as plain data: its reason and, for a slip, where the pad slid
+    furthest (all None when the move did not fail)."""
+    if failure is None:
+        return {"failure": None, "slid_move": None, "slid_distance": None}
+    return {"failure": failure.reason, "slid_move": failure.slid_move,
+            "slid_distance": failure.slid_distance}
 
 
 def _slid_text(move: int | None, distance: float | None) -> str:
