@@ -12,7 +12,13 @@ from __future__ import annotations
 
 import importlib
 
-from planner.errors import PlanFileError, PlannerError, PlannerInputError, UnknownPlannerError
+from planner.errors import (
+    PlanFileError,
+    PlannerError,
+    PlannerInputError,
+    UnknownPlannerError,
+    UnreadablePlanFileError,
+)
 from planner.plan_file import (
     FORMAT,
     SEGMENT_KINDS,
@@ -76,6 +82,7 @@ __all__ = [
     "SEGMENT_KINDS",
     "Plan",
     "PlanFileError",
+    "UnreadablePlanFileError",
     "PlanHold",
     "PlanMove",
     "PlanStance",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from stability.errors import FieldError, field_message
+from stability.errors import FieldError, WholeFileError, field_message
 
 
 class PlannerError(Exception):
@@ -43,4 +43,11 @@ class UnknownPlannerError(PlannerInputError):
 class PlanFileError(PlannerInputError):
     """A plan file (``rung.plan/1``) is unreadable or a field of it is malformed; ``field``
     is the path of the field inside the file."""
+
+
+class UnreadablePlanFileError(WholeFileError, PlanFileError):
+    """A plan file cannot be read as JSON at all; the message names the file and says why
+    (:class:`stability.errors.WholeFileError`)."""
+
+    detail = ""
 

@@ -50,12 +50,16 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import PlanFileError
+from planner.errors import PlanFileError, UnreadablePlanFileError
+from stability.json_file import read_json
 
 FORMAT = "rung.plan/1"
 SEGMENT_KINDS = ("shift", "lift", "swing", "place")
 LIMB_NAMES = ("left_hand", "right_hand", "left_foot", "right_foot")
 MOVE_STATUSES = ("planned", "failed")
+#: Largest plan file read [bytes]: a climb of 13 moves writes about 18 MB (1.4 MB a move), so
+#: this admits climbs of about 700 moves.
+MAX_PLAN_BYTES = 2**30
 #: Largest accepted deviation of a base quaternion's norm from 1 [-].
 QUATERNION_TOLERANCE = 1e-4
 
@@ -681,23 +685,13 @@ def load_plan(path: str | Path) -> Plan:
     """Read and validate a ``rung.plan/1`` file.
 
     Raises:
-        PlanFileError: the file is unreadable, not JSON, or a field is malformed; the message
-            starts with the file and names the field's path.
+        PlanFileError: a field is malformed (the message starts with the file and names the
+            field's path), or, as :class:`~planner.errors.UnreadablePlanFileError`, the file
+            cannot be read as JSON (missing, too large, not UTF-8, malformed, nested too
+            deeply, or holding ``NaN``, ``Infinity`` or a number that overflows a double).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise PlanFileError(str(path), None, "a readable plan file",
-                            detail=error.strerror or str(error)) from error
-    except UnicodeDecodeError as error:
-        raise PlanFileError(str(path), None, "a UTF-8 JSON file", detail=error.reason) from error
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise PlanFileError(str(path), None, "a JSON plan file",
-                            detail=f"line {error.lineno} column {error.colno}: {error.msg}"
-                            ) from error
+    data = read_json(path, UnreadablePlanFileError, "plan file", max_bytes=MAX_PLAN_BYTES)
     try:
         return Plan.from_dict(data)
     except PlanFileError as error:
@@ -714,6 +708,6 @@ def save_plan(plan: Plan, path: str | Path) -> Path:
     try:
         path.write_text(json.dumps(plan.to_dict(), indent=1) + "\n", encoding="utf-8")
     except OSError as error:
-        raise PlanFileError(str(path), None, "a writable path",
+        raise PlanFileError("path", str(path), "a writable file path",
                             detail=error.strerror or str(error)) from error
     return path

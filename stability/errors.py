@@ -99,6 +99,20 @@ def _rebuild_field_error(cls, field, value, expected, source):
     return cls(field, value, expected, source=source)
 
 
+class WholeFileError:
+    """Mixin of a :class:`FieldError` subclass for a file that cannot be read as JSON at all
+    (missing, a directory, too large, not UTF-8, malformed, nested too deeply, or holding
+    ``NaN``, ``Infinity`` or an overflowing number), not a bad field of it: built from the
+    message alone, as :func:`stability.json_file.read_json` raises it; ``field``, ``value``
+    and ``expected`` are None. List it first: ``class E(WholeFileError, SomeFieldError)``."""
+
+    def __init__(self, message: str) -> None:
+        InputError.__init__(self, message)
+
+    def __reduce__(self):  # picklable with its message
+        return (type(self), (str(self),))
+
+
 class StabilityError(Exception):
     """Base class of the stability package's errors."""
 

@@ -16,18 +16,20 @@ MAX_DEPTH = 64
 MAX_BYTES = 64 * 2**20
 
 
-def read_json(path: str | Path, error: type[InputError], what: str = "file"):
+def read_json(path: str | Path, error: type[InputError], what: str = "file", *,
+              max_bytes: int = MAX_BYTES):
     """Decoded JSON of ``path``.
 
-    Unreadable, non-UTF-8, malformed, oversized or too deeply nested files, the non-standard
-    constants ``NaN`` and ``Infinity``, and numbers that overflow a double (``1e400``) raise
-    ``error`` naming the file (and the line and column of a syntax error).
+    Unreadable, non-UTF-8, malformed, too deeply nested files or files larger than
+    ``max_bytes``, the non-standard constants ``NaN`` and ``Infinity``, and numbers that
+    overflow a double (``1e400``) raise ``error`` (called with the message alone) naming the
+    file (and the line and column of a syntax error).
     """
     path = Path(path)
     try:
         size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise error(f"{path}: the {what} has {size} bytes, more than the {MAX_BYTES} read")
+        if size > max_bytes:
+            raise error(f"{path}: the {what} has {size} bytes, more than the {max_bytes} read")
         text = path.read_text(encoding="utf-8")
     except OSError as failure:
         reason = failure.strerror or str(failure)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import pickle
 import subprocess
 import sys
 
@@ -18,6 +19,7 @@ from planner import (
     PlanMove,
     PlanStance,
     Segment,
+    UnreadablePlanFileError,
     Waypoint,
     load_plan,
     save_plan,
@@ -111,12 +113,41 @@ def test_errors_name_the_field(tmp_path, edit, field, words):
 
 
 def test_unreadable_and_not_json(tmp_path):
-    with pytest.raises(PlanFileError, match="readable"):
-        load_plan(tmp_path / "missing.json")
+    missing = tmp_path / "missing.json"
+    with pytest.raises(UnreadablePlanFileError,
+                       match=f"^{missing}: cannot read the plan file: No such file"):
+        load_plan(missing)
+    with pytest.raises(UnreadablePlanFileError, match="it is a directory"):
+        load_plan(tmp_path)
     bad = tmp_path / "bad.json"
-    bad.write_text("{not json")
-    with pytest.raises(PlanFileError, match="line 1 column 2"):
-        load_plan(bad)
+    for text, words in (("{not json", "line 1 column 2"),
+                        ("[" * 100_000 + "]" * 100_000, "nests arrays or objects too deeply"),
+                        ('{"format": NaN}', "holds NaN, which JSON does not allow"),
+                        ('{"format": 1e400}', "overflows a double")):
+        bad.write_text(text)
+        with pytest.raises(UnreadablePlanFileError, match=words) as caught:
+            load_plan(bad)
+        # a bad input (exit 2 on the command line), about the whole file, not a field
+        assert isinstance(caught.value, PlanFileError) and caught.value.field is None
+        assert " = None" not in str(caught.value)
+        copied = pickle.loads(pickle.dumps(caught.value))  # across process pools
+        assert type(copied) is UnreadablePlanFileError and str(copied) == str(caught.value)
+
+
+def test_a_plan_file_with_nan_in_a_field_is_refused_by_name(tmp_path):
+    data = _plan().to_dict()
+    data["segments"][0]["waypoints"][0]["q"][7] = float("nan")
+    path = tmp_path / "nan.json"
+    path.write_text(json.dumps(data))  # json.dumps writes NaN, which JSON does not allow
+    with pytest.raises(UnreadablePlanFileError, match="NaN"):
+        load_plan(path)
+
+
+def test_save_plan_into_a_missing_folder_names_the_path(tmp_path):
+    target = tmp_path / "no" / "such" / "plan.json"
+    with pytest.raises(PlanFileError, match=r"^path = '.*plan\.json': expected a writable "
+                                            r"file path \(No such file or directory\)"):
+        save_plan(_plan(), target)
 
 
 def test_plan_file_imports_without_ompl():

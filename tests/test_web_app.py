@@ -18,7 +18,7 @@ from planner import load_plan
 from scenes import GRAVITY
 from stability import evaluate
 from web.contact_view import force_segments, pyramid_segments
-from web.errors import PortInUseError, ViewerInputError
+from web.errors import PortInUseError, UnreadableReplayFileError, ViewerInputError
 from web.evaluation import MethodVerdict, SupportModel
 from web.playback import Timeline, configuration_map, load_replay
 
@@ -286,6 +286,16 @@ def test_configuration_map_and_replay_files(tmp_path):
     bad.write_text(json.dumps({"segments": []}))
     with pytest.raises(ViewerInputError, match="completed = None"):
         load_replay(bad, 2)
+    for text, words in (("{not json", "not valid JSON at line 1 column 2"),
+                        ("[" * 100_000 + "]" * 100_000, "nests arrays or objects too deeply"),
+                        ('{"completed": NaN}', "holds NaN")):
+        bad.write_text(text)
+        with pytest.raises(UnreadableReplayFileError, match=words) as caught:
+            load_replay(bad, 2)
+        assert isinstance(caught.value, ViewerInputError) and caught.value.field is None
+    with pytest.raises(UnreadableReplayFileError,
+                       match="cannot read the replay file: No such file"):
+        load_replay(tmp_path / "missing.json", 2)
 
 
 # -- the command line --------------------------------------------------------------------------

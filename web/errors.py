@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from stability.errors import FieldError
+from stability.errors import FieldError, WholeFileError
 
 
 class WebError(Exception):
@@ -17,3 +17,8 @@ class ViewerInputError(WebError, FieldError):
 
 class PortInUseError(ViewerInputError):
     """The requested port is taken on the requested host."""
+
+
+class UnreadableReplayFileError(WholeFileError, ViewerInputError):
+    """A replay file (``rung replay --json``'s output) cannot be read as JSON at all; the
+    message names the file and says why (:class:`stability.errors.WholeFileError`)."""

@@ -8,7 +8,6 @@ Plain data only: a :class:`planner.Plan` in, frozen summaries out.
 from __future__ import annotations
 
 import bisect
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -17,7 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from planner import Plan, PlanStance, Segment, Waypoint
-from web.errors import ViewerInputError
+from stability.json_file import read_json
+from web.errors import UnreadableReplayFileError, ViewerInputError
+
+#: Largest replay file read [bytes]: a whole climb's, samples included, is about 12 MB.
+MAX_REPLAY_BYTES = 2**30
 
 
 @dataclass(frozen=True)
@@ -271,13 +274,7 @@ def load_replay(path: str | Path, segment_count: int) -> Replay:
             names a segment the plan does not have (``segment_count`` segments).
     """
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ViewerInputError(str(path), None, f"a readable replay file ({error.strerror})"
-                               ) from error
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ViewerInputError(str(path), None, f"a JSON replay file ({error})") from error
+    data = read_json(path, UnreadableReplayFileError, "replay file", max_bytes=MAX_REPLAY_BYTES)
     if not isinstance(data, Mapping):
         raise ViewerInputError(str(path), type(data).__name__,
                                "a JSON object as printed by rung replay --json")
