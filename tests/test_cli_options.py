@@ -94,6 +94,26 @@ def test_reproduce_refuses_a_file_as_its_folder(tmp_path, capsys):
                                       "folder\n"
 
 
+@pytest.mark.parametrize("command", ["replay", "validate"])
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("[" * 100_000 + "]" * 100_000, "the plan file nests arrays or objects too deeply"),
+        ('{"format": NaN}', "the plan file holds NaN"),
+        (None, "cannot read the plan file: No such file or directory"),
+    ],
+)
+def test_a_plan_file_that_is_not_json_exits_2_naming_the_file(tmp_path, capsys, command,
+                                                                text, words):
+    path = tmp_path / "plan.json"
+    if text is not None:
+        path.write_text(text)
+    assert main([command, str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: {words}" in err
+    assert "internal error" not in err and "= None" not in err
+
+
 def test_reproduce_unknown_experiment_is_bad_input(capsys):
     assert main(["reproduce", "nothing"]) == 2
     assert "unknown experiment 'nothing'" in capsys.readouterr().err
