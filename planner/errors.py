@@ -50,4 +50,3 @@ class UnreadablePlanFileError(WholeFileError, PlanFileError):
     (:class:`stability.errors.WholeFileError`)."""
 
     detail = ""
-
