@@ -128,6 +128,7 @@ def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, workers: int | Non
     ``diagnose`` adds every configuration and every move alone, serially."""
     from rich.console import Console
 
+    from rung.bench.machine import describe
     from rung.cli.common import add_row, import_quietly, table
 
     import_quietly("pybullet")
@@ -137,6 +138,8 @@ def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, workers: int | Non
 
     console = Console(width=170)
     status = Console(stderr=True)
+    # a replay is bit for bit the same only on processors with the same vector instructions
+    console.print(f"machine: {describe()}", markup=False)
     settings_of = {name: ReplaySettings(**options) for name, options in CONFIGURATIONS.items()}
     physics = settings_of[CONTROLS[0]].physics
 

@@ -25,6 +25,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from rung.bench.machine import describe
 from stability import (
     STANDARD_GRAVITY,
     Contact,
@@ -273,5 +274,6 @@ def run(*, repeats: int) -> None:
         f"(1 min): {load_before:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
         f"{os.cpu_count()} cores; timings vary by up to 2x with load. Machine speed: a fixed "
         f"Python loop took {speed_before * 1e3:.0f} ms at the start and "
-        f"{_reference_time() * 1e3:.0f} ms at the end (lower is faster)."
+        f"{_reference_time() * 1e3:.0f} ms at the end (lower is faster). Processor: "
+        f"{describe()}."
     )
