@@ -355,7 +355,8 @@ class _Runner:
         self.timeline = Timeline(scene, plan, settings)
         robot = scene.robot
         self.hands = [name for name, limb in robot.limbs.items() if limb.is_hand]
-        q0 = plan.segments[0].waypoints[0].q
+        q0 = plan.segments[0].waypoints[0].q.copy()
+        q0[:3] += settings.start_shift()  # the base's position; zeros by default
         self.q_index = {name: 7 + k for k, name in enumerate(plan.joint_names)}
         # the plan's q in the scene's pinocchio layout
         self.to_scene = np.array(list(range(7)) + [self.q_index[n] for n in robot.joint_names])

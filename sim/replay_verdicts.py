@@ -20,6 +20,8 @@ FAILURE_KINDS = ("lost_hold", "slipped", "fell", "tracking")
 PHASES = ("pinned", "settle", "unload", "open", "track", "close", "load", "final")
 #: How the replay drives the body joints (see :class:`ReplaySettings`).
 CONTROLS = ("position", "force")
+#: Largest start offset of a replay [m]: a draw of rounding, not a different start.
+MAX_START_OFFSET = 1e-6
 
 
 class ReplayInputError(SimInputError, InputError):
@@ -97,6 +99,15 @@ class ReplaySettings:
             bounded to this share of their torque limit, so that beyond it the commanded
             wrench, not the engine's solver, loads the limb; a moving limb's keep full servos
             (:mod:`sim.force_control`). None (default): full servos, no feedforward.
+        start_offset: The robot starts with its base moved from the plan's first waypoint
+            by a seeded draw (``start_offset_seed``) uniform within this distance on each
+            axis [m], at most :data:`MAX_START_OFFSET` (0, the default: the plan's pose
+            exactly). Replays of one plan are bit for bit the same only on processors with
+            the same vector instructions (measured: with glibc's, numpy's and OpenBLAS's
+            FMA and AVX paths switched off, a replay parted at its first sample by 3e-16 m and
+            failed 1 s later); a few nanometres stand for that rounding, so replays with
+            several seeds tell a plan's outcome from one draw of it.
+        start_offset_seed: Seed of the start offset's draw.
     """
 
     physics: SimSettings = field(default_factory=SimSettings)
@@ -119,6 +130,8 @@ class ReplaySettings:
     control_damping: float = 1.0
     load_sharing: str = "widest_floor"
     support_servo_share: float | None = None
+    start_offset: float = 0.0
+    start_offset_seed: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.physics, SimSettings):
@@ -169,6 +182,23 @@ class ReplaySettings:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise ReplayInputError.for_field(f"ReplaySettings.{name}", value,
                                                  "a number > 0 [rad]")
+        offset = self.start_offset
+        if isinstance(offset, bool) or not isinstance(offset, (int, float)) or not (
+                0.0 <= offset <= MAX_START_OFFSET):
+            raise ReplayInputError.for_field("ReplaySettings.start_offset", offset,
+                                             f"a distance in [0, {MAX_START_OFFSET:g}] [m]")
+        seed = self.start_offset_seed
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ReplayInputError.for_field("ReplaySettings.start_offset_seed", seed,
+                                             "an integer >= 0")
+
+    def start_shift(self) -> np.ndarray:
+        """The base's offset from the plan's first waypoint, shape (3,) [m] (zeros when
+        :attr:`start_offset` is 0)."""
+        if not self.start_offset:
+            return np.zeros(3)
+        rng = np.random.default_rng(self.start_offset_seed)
+        return rng.uniform(-self.start_offset, self.start_offset, 3)
 
     def to_dict(self) -> dict:
         return {
@@ -192,6 +222,8 @@ class ReplaySettings:
             "control_damping": self.control_damping,
             "load_sharing": self.load_sharing,
             "support_servo_share": self.support_servo_share,
+            "start_offset": self.start_offset,
+            "start_offset_seed": self.start_offset_seed,
         }
 
     def describe(self) -> list[tuple[str, str, str]]:
@@ -251,6 +283,10 @@ class ReplaySettings:
                 "full servos on ankles and wrists" if self.support_servo_share is None
                 else "supporting limbs' light joints: feedforward, servos bounded to this")]
               if self.control == "force" else []),
+            ("start_offset", "none" if not self.start_offset else
+             f"{self.start_offset:g} m, seed {self.start_offset_seed}",
+             "the plan's first pose exactly" if not self.start_offset
+             else "the base starts this far off on each axis at most (a draw of rounding)"),
             ("position_gain", f"{p.position_gain:g}", "servo stiffness (PyBullet kp)"),
             ("velocity_gain", f"{p.velocity_gain:g}", "servo damping (PyBullet kd)"),
         ]

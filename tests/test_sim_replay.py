@@ -168,6 +168,58 @@ def test_bad_settings():
     assert ReplaySettings(support_servo_share=0.25).to_dict()["support_servo_share"] == 0.25
 
 
+def test_start_offset_settings():
+    for offset in (-1e-9, 2e-6, float("nan"), True, "1e-9"):
+        with pytest.raises(ReplayInputError, match="start_offset"):
+            ReplaySettings(start_offset=offset)
+    for seed in (-1, 1.5, True):
+        with pytest.raises(ReplayInputError, match="start_offset_seed"):
+            ReplaySettings(start_offset_seed=seed)
+    assert not ReplaySettings().start_shift().any()
+    shift = ReplaySettings(start_offset=1e-7, start_offset_seed=4).start_shift()
+    assert shift.shape == (3,) and np.all(np.abs(shift) <= 1e-7) and np.all(shift != 0)
+    np.testing.assert_array_equal(
+        shift, ReplaySettings(start_offset=1e-7, start_offset_seed=4).start_shift())
+    assert np.all(shift != ReplaySettings(start_offset=1e-7, start_offset_seed=5).start_shift())
+    settings = ReplaySettings(start_offset=1e-9, start_offset_seed=2)
+    assert settings.to_dict()["start_offset"] == 1e-9
+    assert dict((row[0], row[1]) for row in settings.describe())["start_offset"] == (
+        "1e-09 m, seed 2")
+
+
+def test_the_cli_bounds_the_start_offset_as_the_settings_do():
+    from rung.cli import replay as cli_replay
+    from sim.replay_verdicts import MAX_START_OFFSET
+
+    assert cli_replay.MAX_START_OFFSET == MAX_START_OFFSET
+
+
+def test_a_start_offset_moves_only_the_base(caged_scene, standing_plan, monkeypatch):
+    """The engine is handed the plan's first pose with the base moved by the settings' draw,
+    every joint as planned (read where the simulation is built, before any physics)."""
+    import sim.physics
+
+    class Built(Exception):
+        pass
+
+    handed = []
+
+    def record(self, scene, q, **kwargs):
+        handed.append(np.array(q, dtype=float))
+        raise Built
+
+    monkeypatch.setattr(sim.physics.Simulation, "__init__", record)
+    settings = ReplaySettings(start_offset=1e-7, start_offset_seed=3)
+    for each in (ReplaySettings(), settings):
+        with pytest.raises(Built):
+            replay(caged_scene, standing_plan, settings=each)
+    plain, moved = handed
+    np.testing.assert_array_equal(plain[:3], standing_plan.segments[0].waypoints[0].q[:3])
+    # (q + shift) - q is the shift to the base coordinates' rounding, about 1e-16 m
+    np.testing.assert_allclose(moved[:3] - plain[:3], settings.start_shift(), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(moved[3:], plain[3:])
+
+
 def test_predictions_recompute_the_plan_file(standing_plan):
     """The plan's own ratios, recomputed from its contacts at grip 1, and a grip cut that
     cannot matter to feet on the ground."""

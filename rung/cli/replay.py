@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from rung.cli.arguments import bounded_float
+from rung.cli.arguments import bounded_float, bounded_int
 from rung.cli.scene_args import add_scene_arguments
 
 #: Exit status when the plan did not complete in physics.
@@ -16,6 +16,9 @@ EXIT_NOT_COMPLETED = 1
 #: Largest finger torque [N m]: the humanoid's fingers are rated 1.5 N m; a hundred times that
 #: is beyond any hand's finger actuator.
 MAX_FINGER_TORQUE = 150.0
+#: Largest --start-offset [m]: sim.replay_verdicts.MAX_START_OFFSET, not imported while the
+#: parser is built (the sim stack is heavy); a test keeps the two equal.
+MAX_START_OFFSET = 1e-6
 
 
 def add_parser(subparsers) -> None:
@@ -67,6 +70,17 @@ def add_parser(subparsers) -> None:
              "this share of their torque limit, with the commanded contact wrench as a "
              "feedforward torque (default: full servos, no feedforward)",
     )
+    parser.add_argument(
+        "--start-offset", type=bounded_float(0.0, MAX_START_OFFSET, unit="m", include_low=True),
+        default=0.0, metavar="M",
+        help="start with the base moved by a seeded draw within M metres on each axis, at most "
+             f"{MAX_START_OFFSET:g} (default 0: the plan's pose exactly); replays are bit for "
+             "bit the same only on processors with the same vector instructions, and a few "
+             "nanometres with several --start-offset-seed values show how much one draw of "
+             "rounding decides",
+    )
+    parser.add_argument("--start-offset-seed", type=bounded_int(0, 2**31 - 1), default=0,
+                        metavar="N", help="seed of the start offset's draw (default 0)")
     parser.add_argument("--gui", action="store_true",
                         help="watch in a PyBullet window, paced to real time (needs a display)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -145,7 +159,9 @@ def _replay_with_progress(replay, scene, plan, args, video):
         from sim.replay import ReplaySettings
 
         settings = ReplaySettings(control=args.control, load_sharing=args.load_sharing,
-                                  support_servo_share=args.support_servo_share)
+                                  support_servo_share=args.support_servo_share,
+                                  start_offset=args.start_offset,
+                                  start_offset_seed=args.start_offset_seed)
         return replay(scene, plan, settings=settings,
                       finger_torque=args.finger_torque, gui=args.gui, progress=report,
                       video=video)
