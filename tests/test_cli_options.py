@@ -149,7 +149,7 @@ def test_reproduce_unknown_experiment_is_bad_input(capsys):
          "argument --workers: 0: expected an integer in [1, 1024]"),
         (["replay", "plan.json", "--start-offset", "1e-3"],
          "argument --start-offset: 1e-3: expected a number in [0, 1e-06] m"),
-        (["replay", "plan.json", "--start-offset", "-1e-9"],
+        (["replay", "plan.json", "--start-offset=-1e-9"],
          "argument --start-offset: -1e-9: expected a number in [0, 1e-06] m"),
         (["replay", "plan.json", "--start-offset-seed", "-1"],
          "argument --start-offset-seed: -1: expected an integer in [0, 2147483647]"),
