@@ -23,11 +23,12 @@ def _move(index: int, status: str, need: float, failure: str | None = None,
             "slid_distance": None if slid is None else slid[1]}
 
 
-def _row(label: str, seed: int, moves: list[dict] | None, completed: bool = False) -> dict:
+def _row(label: str, seed: int, moves: list[dict] | None, completed: bool = False,
+         start: int = 0) -> dict:
     if moves is None:
-        return {"label": label, "seed": seed, "planned": False, "planning": 12.0,
-                "reason": "move 3 (left_hand): no path"}
-    return {"label": label, "seed": seed, "planned": True, "planning": 40.0,
+        return {"label": label, "seed": seed, "start": start, "planned": False,
+                "planning": 12.0, "reason": "move 3 (left_hand): no path"}
+    return {"label": label, "seed": seed, "start": start, "planned": True, "planning": 40.0,
             "completed": completed, "reason": "completed" if completed else "slid",
             "plan_duration": 90.0, "wall": 300.0, "real_time_factor": 0.3, "moves": moves}
 
@@ -71,6 +72,77 @@ def test_completion_tables_count_climbs_moves_and_failures():
     assert "not planned" not in climbs and "move 3 (left_hand): no path" in climbs
 
 
+def test_replays_from_several_starts_are_counted_per_plan():
+    """Each plan replayed from its own start and a draw: the per-plan table says which plans
+    held from every start, and the summary counts replays and plans (independently recounted
+    here from the rows)."""
+    done = [_move(0, "completed", 0.4), _move(1, "completed", 0.7)]
+    slid = [_move(0, "completed", 0.4), _move(1, "failed", 0.7, "foot slid 2 cm", (1, 0.012))]
+    rows = [_row("default", 1, done, True, start=0), _row("default", 1, done, True, start=1),
+            _row("v1", 1, done, True, start=0), _row("v1", 1, slid, start=1),
+            _row("v2", 1, slid, start=0), _row("v2", 1, slid, start=1)]
+    tables, summary = completion_tables(rows, 3, range(1, 2))
+    assert len(tables) == 5
+    climbs, failures, plans = _text(tables[0]), _text(tables[1]), _text(tables[4])
+    assert "start draw 1" in climbs and "plan's start" in climbs
+    assert failures.count("start draw 1") == 2 and failures.count("plan's start") == 1
+    by_plan = {line.split("│")[1].strip(): line for line in plans.splitlines()
+               if line.count("│") >= 4 and line.split("│")[1].strip() in ("default", "v1", "v2")}
+    assert "2/2" in by_plan["default"] and "completed from every start" in by_plan["default"]
+    assert "1/2" in by_plan["v1"] and "depends on the start" in by_plan["v1"]
+    assert "0/2" in by_plan["v2"] and "failed from every start" in by_plan["v2"]
+    completed = sum(row["completed"] for row in rows)
+    assert summary == (f"force control: completion in physics: {completed}/6 replays of planned "
+                       "climbs (50 %; target 90 %); of 3 plans, 1 completed from every start, "
+                       "1 from none; 6/6 climbs planned")
+    # one start per plan: no start column, no per-plan table
+    single, _ = completion_tables([r for r in rows if r["start"] == 0], 3, range(1, 2))
+    assert len(single) == 4 and "start" not in _text(single[0]).split("outcome")[0]
+
+
+def test_a_climb_row_replays_from_the_start_it_is_given(monkeypatch):
+    """climb_in_physics hands start k > 0 to the replay as a draw of START_OFFSET seeded k,
+    start 0 as the plan's own start (the planner and the replay replaced by fakes)."""
+    import importlib
+
+    import planner
+    import rung.bench.replay as bench
+
+    replay_module = importlib.import_module("sim.replay")  # sim.replay is also the function
+    seen = []
+    climb = type("Climb", (), {"success": True})()
+    plan = type("Plan", (), {"duration": 9.0})()
+    outcome = type("Outcome", (), {"completed": True, "reason": "completed", "wall_time": 1.0,
+                                   "real_time_factor": 0.5, "moves": ()})()
+    monkeypatch.setattr(bench, "_plan_variant", lambda overrides, goal: ("scene", climb, None,
+                                                                         0.1))
+    monkeypatch.setattr(planner, "seed_ompl", lambda seed: None)
+    monkeypatch.setattr(planner, "build_plan", lambda *args, **kwargs: plan)
+    monkeypatch.setattr(replay_module, "replay",
+                        lambda scene, given, settings: seen.append(settings) or outcome)
+    rows = [climb_in_physics((), "default", 1, start=start) for start in (0, 2)]
+    assert [row["start"] for row in rows] == [0, 2]
+    assert (seen[0].start_offset, seen[1].start_offset) == (0.0, bench.START_OFFSET)
+    assert seen[1].start_offset_seed == 2 and seen[0].control == seen[1].control == "force"
+
+
+def test_several_starts_become_tasks_of_their_own(monkeypatch):
+    import rung.bench.replay as bench
+
+    sent = []
+
+    def fake_run_tasks(function, tasks, **options):
+        sent.extend(tasks)
+        return [{"label": task[1], "seed": task[2], "start": task[5], "planned": False,
+                 "planning": 0.0, "reason": "not planned"} for task in tasks]
+
+    monkeypatch.setattr("sim.pool.run_tasks", fake_run_tasks)
+    console = Console(width=200, record=True)
+    bench._completion(console, console, [()], seeds=range(1, 3), starts=2, workers=1,
+                      plans=None)
+    assert [(task[2], task[5]) for task in sent] == [(1, 0), (1, 1), (2, 0), (2, 1)]
+
+
 def test_fresh_processes_run_each_task_in_a_process_of_its_own():
     pids = run_tasks(os.getpid, [(), (), ()], workers=1, fresh_processes=True)
     assert len(set(pids)) == 3 and os.getpid() not in pids
@@ -78,7 +150,7 @@ def test_fresh_processes_run_each_task_in_a_process_of_its_own():
 
 
 @pytest.mark.parametrize("option", [["--seeds", "2"], ["--first-seed", "3"], ["--workers", "1"],
-                                    ["--diagnose"], ["--plans", "out"]])
+                                    ["--diagnose"], ["--plans", "out"], ["--starts", "2"]])
 def test_replay_options_are_refused_for_other_benchmarks(option, capsys):
     assert main(["bench", "stability", *option]) == 2
     assert (f"{option[0]} applies to the replay benchmark only, not to 'stability'"
@@ -129,6 +201,17 @@ def test_the_command_line_passes_the_first_seed_to_the_bench(monkeypatch):
     monkeypatch.setattr(bench, "run", lambda **options: received.update(options))
     assert main(["bench", "replay", "--repeats", "2", "--seeds", "3", "--first-seed", "5"]) == 0
     assert received == {"repeats": 2, "seeds": 3, "first_seed": 5}
+    received.clear()
+    assert main(["bench", "replay", "--starts", "3"]) == 0
+    assert received == {"repeats": 200, "starts": 3}
+
+
+@pytest.mark.parametrize("value", ["0", "11", "two"])
+def test_starts_out_of_range_are_refused(value, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["bench", "replay", "--starts", value])
+    assert info.value.code == 2
+    assert "--starts" in capsys.readouterr().err
 
 
 def test_a_plans_folder_that_is_a_file_is_refused(tmp_path, capsys):

@@ -19,7 +19,9 @@
    every core). Tables: every climb, every move that failed in physics with its predicted
    strength ratio, its friction need and the measured ratio (so the gap between plan and
    physics is measured), completion per variant, and the moves that ran by the friction they
-   need. At most :data:`MAX_VARIANTS` variants.
+   need. At most :data:`MAX_VARIANTS` variants. With ``--starts K`` each plan is replayed K
+   times, from its own start and then from draws of :data:`START_OFFSET`, and a table per
+   plan says whether it completed from every start.
 3. With ``--diagnose``: each variant's climb (planned in this process) replayed whole under
    each of :data:`CONFIGURATIONS` (force control, the default; force control with the
    least-friction load sharing; stiff position servos, the baseline), and then move by move
@@ -48,6 +50,10 @@ NEED_BINS = (0.5, 0.8, 1.0)
 #: The planned climbs' friction reserve (``MoveOptions.friction_reserve``): shares of mu
 #: each move is planned at first, as ``make demo`` plans.
 RESERVE = (0.8, 0.9)
+#: With ``--starts K``, replays 2 .. K of each plan start the base a seeded draw within this
+#: distance of the plan's first pose on each axis [m] (``ReplaySettings.start_offset``): a
+#: draw of the rounding in which replays on different processors part.
+START_OFFSET = 1e-9
 #: The replay configurations compared on whole climbs: the default first, then force control
 #: with the previous load sharing, then stiff position servos (the baseline).
 CONFIGURATIONS = {
@@ -120,12 +126,13 @@ def _convergence(scene, q, settings) -> dict[int, list[float]]:
     return samples
 
 
-def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, workers: int | None = None,
-        diagnose: bool = False, plans: str | None = None) -> None:
+def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, starts: int = 1,
+        workers: int | None = None, diagnose: bool = False, plans: str | None = None) -> None:
     """``rung bench replay``: ``repeats`` caps the variants (at :data:`MAX_VARIANTS`), each
-    planned with ``seeds`` OMPL seeds from ``first_seed`` on; the climbs run on ``workers``
-    processes (default: every core), their plans written to the folder ``plans`` when given;
-    ``diagnose`` adds every configuration and every move alone, serially."""
+    planned with ``seeds`` OMPL seeds from ``first_seed`` on and each plan replayed from
+    ``starts`` starts (the plan's, then draws of :data:`START_OFFSET`); the climbs run on
+    ``workers`` processes (default: every core), their plans written to the folder ``plans``
+    when given; ``diagnose`` adds every configuration and every move alone, serially."""
     from rich.console import Console
 
     from rung.bench.machine import describe
@@ -192,7 +199,7 @@ def run(*, repeats: int, seeds: int = 1, first_seed: int = 1, workers: int | Non
 
     drawn = variants(max(1, min(int(repeats), MAX_VARIANTS)))
     _completion(console, status, drawn, seeds=range(first_seed, first_seed + seeds),
-                workers=workers, plans=plans)
+                starts=starts, workers=workers, plans=plans)
     if diagnose:
         _diagnose(console, status, drawn, settings_of)
 
@@ -215,11 +222,14 @@ def _plan_variant(overrides: tuple[str, ...], goal: int):
 
 
 def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
-                     goal: int = GOAL_RUNG, plans: str | None = None) -> dict:
+                     goal: int = GOAL_RUNG, plans: str | None = None,
+                     start: int = 0) -> dict:
     """Plan the climb of one variant to feet on rung ``goal`` with OMPL seeded ``seed`` and
     replay it whole under force control; the outcome as plain data. OMPL takes one seed per
     process, so this runs in a process of its own (:func:`sim.pool.run_tasks` with
-    ``fresh_processes``). With ``plans`` (a folder), the plan is written there as
+    ``fresh_processes``). ``start`` 0 replays from the plan's first pose, ``k`` > 0 from the
+    base moved by the draw of :data:`START_OFFSET` seeded ``k`` (the same plan: a seed gives
+    one plan). With ``plans`` (a folder), start 0 writes the plan there as
     ``<label>_seed<seed>.json``, so that a failure can be replayed (``rung replay``)."""
     from rich.console import Console
 
@@ -230,13 +240,15 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
     from sim.replay import ReplaySettings, replay
 
     seed_ompl(seed)
-    row = {"label": label, "seed": seed, "planned": False}
+    row = {"label": label, "seed": seed, "start": start, "planned": False}
     variant, climb, error, row["planning"] = _plan_variant(overrides, goal)
     if climb is not None and climb.success:
         plan = build_plan(variant, climb, scene_name="ladder_caged", overrides=overrides)
-        if plans is not None:
+        if plans is not None and start == 0:
             row["plan_file"] = str(save_plan(plan, Path(plans) / f"{label}_seed{seed}.json"))
-        outcome = replay(variant, plan, settings=ReplaySettings(control="force"))
+        settings = ReplaySettings(control="force", start_offset=START_OFFSET if start else 0.0,
+                                  start_offset_seed=start)
+        outcome = replay(variant, plan, settings=settings)
         row.update(
             planned=True, completed=outcome.completed, reason=outcome.reason,
             plan_duration=plan.duration, wall=outcome.wall_time,
@@ -253,28 +265,31 @@ def climb_in_physics(overrides: tuple[str, ...], label: str, seed: int,
         row["reason"] = (f"planner error: {error}" if climb is None
                          else climb.failure_text() or "not planned")
         summary = f"not planned: {row['reason'][:80]}"
-    Console(stderr=True).print(f"replay bench: {label} plan seed {seed}: {summary}",
-                               markup=False)
+    Console(stderr=True).print(f"replay bench: {label} plan seed {seed}, {_start_text(start)}: "
+                               f"{summary}", markup=False)
     return row
 
 
 def _completion(console, status, overrides_list, *, seeds: range, workers: int | None,
-                plans: str | None) -> None:
+                plans: str | None, starts: int = 1) -> None:
     """Completion of planned climbs: every variant planned with each of the OMPL ``seeds``
-    and replayed whole under force control, the climbs spread over ``workers``
-    processes (each plan written to the folder ``plans`` when given); tables per climb, per
-    variant, per friction need, and every failed move."""
+    and replayed whole under force control from ``starts`` starts, the climbs spread over
+    ``workers`` processes (each plan written to the folder ``plans`` when given); tables per
+    climb, per variant, per friction need, and every failed move."""
     from sim.pool import run_tasks
 
-    tasks = [(overrides, "default" if not overrides else f"v{index}", seed, GOAL_RUNG, plans)
+    tasks = [(overrides, "default" if not overrides else f"v{index}", seed, GOAL_RUNG, plans,
+              start)
              for index, overrides in enumerate(overrides_list)
-             for seed in seeds]
+             for seed in seeds
+             for start in range(starts)]
 
     def progress(done: int, total: int, label: str) -> None:
         status.print(f"{label}: {done}/{total}")
 
     status.print(f"replay bench: planning and replaying {len(tasks)} climbs "
-                 f"({len(overrides_list)} variants x plan seeds {_seed_text(seeds)})")
+                 f"({len(overrides_list)} variants x plan seeds {_seed_text(seeds)}"
+                 f"{f' x {starts} starts' if starts > 1 else ''})")
     rows = run_tasks(climb_in_physics, tasks, workers=workers, progress=progress,
                      label="replay bench: climbs planned and replayed", fresh_processes=True)
     printed, summary = completion_tables(rows, len(overrides_list), seeds)
@@ -305,28 +320,41 @@ def _seed_text(seeds: range) -> str:
     return f"{seeds.start}" if len(seeds) == 1 else f"{seeds.start}-{seeds.stop - 1}"
 
 
+def _start_text(start: int) -> str:
+    """A replay's start: the plan's, or the draw seeded ``start``."""
+    return "plan's start" if start == 0 else f"start draw {start}"
+
+
 def completion_tables(rows: list[dict], variant_count: int, seeds: range):
-    """The completion part's tables (per climb, failed moves, per variant, per friction need)
-    and its summary line, from the rows of :func:`climb_in_physics`."""
+    """The completion part's tables (per climb, failed moves, per variant, per friction need,
+    and, when some plan was replayed from several starts, per plan) and its summary line,
+    from the rows of :func:`climb_in_physics`."""
     from rung.cli.common import add_row, force_gap_text, table
+
+    several = any(row.get("start", 0) for row in rows)
+    start_column = ("start",) if several else ()
+
+    def start_cell(row) -> tuple[str, ...]:
+        return (_start_text(row.get("start", 0)),) if several else ()
 
     climbs = table(
         f"planned climbs from the ground to feet on rung {GOAL_RUNG} (each move at "
         f"{', '.join(f'{v:g}' for v in RESERVE)} mu first), replayed whole with force control "
         f"({variant_count} variants drawn with seed {SEED}, plan seeds {_seed_text(seeds)})",
-        ("variant", "plan seed", "planned", "moves", "plan [s]", "planning [s]", "completed",
-         "moves completed", "largest friction need", "replay RTF", "outcome"),
+        ("variant", "plan seed", *start_column, "planned", "moves", "plan [s]", "planning [s]",
+         "completed", "moves completed", "largest friction need", "replay RTF", "outcome"),
         right=("plan seed", "moves", "plan [s]", "planning [s]", "moves completed",
                "largest friction need", "replay RTF"),
     )
     failures = table(
         "moves that failed in physics: predicted (plan) vs measured (engine)",
-        ("variant", "plan seed", "move", "limb", "predicted ratio", "measured ratio",
-         "friction need", "friction used", "force gap [N] median / peak",
+        ("variant", "plan seed", *start_column, "move", "limb", "predicted ratio",
+         "measured ratio", "friction need", "friction used", "force gap [N] median / peak",
          "slid furthest in", "failure"),
         right=("plan seed", "move", "predicted ratio", "measured ratio", "friction need",
                "friction used", "force gap [N] median / peak"),
     )
+    per_plan: dict[tuple[str, int], list[int]] = {}  # (label, seed) -> [completed, replays]
     bins = [f"need <= {NEED_BINS[0]:g}"] + [
         f"{low:g} < need <= {high:g}" for low, high in itertools.pairwise(NEED_BINS)]
     counts = [[0, 0] for _ in NEED_BINS]  # per bin: [completed, run]
@@ -335,11 +363,14 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
         tally = per_variant.setdefault(row["label"], [0, 0, 0])
         tally[2] += 1
         if not row["planned"]:
-            add_row(climbs, row["label"], row["seed"], "no", "-", "-", f"{row['planning']:.0f}",
-                    "-", "-", "-", "-", row["reason"][:70])
+            add_row(climbs, row["label"], row["seed"], *start_cell(row), "no", "-", "-",
+                    f"{row['planning']:.0f}", "-", "-", "-", "-", row["reason"][:70])
             continue
         tally[1] += 1
         tally[0] += row["completed"]
+        replays = per_plan.setdefault((row["label"], row["seed"]), [0, 0])
+        replays[0] += row["completed"]
+        replays[1] += 1
         moves = row["moves"]
         ran = [m for m in moves if m["status"] != "not_run"]
         for move in ran:
@@ -348,7 +379,8 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
             counts[where][0] += move["status"] == "completed"
             counts[where][1] += 1
             if move["status"] == "failed":
-                add_row(failures, row["label"], row["seed"], move["index"] + 1,
+                add_row(failures, row["label"], row["seed"], *start_cell(row),
+                        move["index"] + 1,
                         move["limb"] or "-", _ratio(move["predicted_ratio"]),
                         _ratio(move["measured_ratio"]), _ratio(move["friction_need"]),
                         _ratio(move["friction_used"]),
@@ -357,7 +389,7 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
                         _slid_text(move.get("slid_move"), move.get("slid_distance")),
                         (move["failure"] or "")[:90])
         done = sum(m["status"] == "completed" for m in moves)
-        add_row(climbs, row["label"], row["seed"], "yes", len(moves),
+        add_row(climbs, row["label"], row["seed"], *start_cell(row), "yes", len(moves),
                 f"{row['plan_duration']:.1f}", f"{row['planning']:.0f}",
                 "yes" if row["completed"] else "no", f"{done}/{len(moves)}",
                 _ratio(max(m["friction_need"] for m in moves)),
@@ -374,9 +406,29 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
     planned = sum(t[1] for t in per_variant.values())
     completed = sum(t[0] for t in per_variant.values())
     rate = f"{100 * completed / planned:.0f} %" if planned else "-"
-    summary = (f"force control: completion in physics: {completed}/{planned} planned climbs "
-               f"({rate}; target 90 %); {planned}/{len(rows)} climbs planned")
-    return (climbs, failures, variants_table, need_table), summary
+    printed = [climbs, failures, variants_table, need_table]
+    if not several:
+        summary = (f"force control: completion in physics: {completed}/{planned} planned "
+                   f"climbs ({rate}; target 90 %); {planned}/{len(rows)} climbs planned")
+        return tuple(printed), summary
+    plans_table = table(
+        f"per plan: replays completed / replays, from the plan's start and draws of "
+        f"{START_OFFSET:g} m (the rounding in which processors part)",
+        ("variant", "plan seed", "completed / replays", "outcome"),
+        right=("plan seed", "completed / replays"))
+    always = never = 0
+    for (label, seed), (done, total) in per_plan.items():
+        always += done == total
+        never += done == 0
+        outcome = ("completed from every start" if done == total
+                   else "failed from every start" if done == 0 else "depends on the start")
+        add_row(plans_table, label, seed, f"{done}/{total}", outcome)
+    printed.append(plans_table)
+    summary = (f"force control: completion in physics: {completed}/{planned} replays of "
+               f"planned climbs ({rate}; target 90 %); of {len(per_plan)} plans, {always} "
+               f"completed from every start, {never} from none; {planned}/{len(rows)} climbs "
+               f"planned")
+    return tuple(printed), summary
 
 
 def _diagnose(console, status, overrides_list, settings_of) -> None:

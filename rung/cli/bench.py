@@ -24,8 +24,10 @@ MAX_SEEDS = 20
 #: Largest first plan seed of ``rung bench replay`` (OMPL takes any positive seed; this keeps
 #: the plan files' names short).
 MAX_FIRST_SEED = 1_000_000
+#: Most starts per plan of ``rung bench replay`` (each is a replay of minutes).
+MAX_STARTS = 10
 #: Options only ``rung bench replay`` takes (when not given, its ``run`` has the defaults).
-REPLAY_OPTIONS = ("seeds", "first_seed", "workers", "diagnose", "plans")
+REPLAY_OPTIONS = ("seeds", "first_seed", "starts", "workers", "diagnose", "plans")
 
 
 def add_parser(subparsers) -> None:
@@ -49,6 +51,12 @@ def add_parser(subparsers) -> None:
         "--first-seed", type=bounded_int(1, MAX_FIRST_SEED), default=None,
         help="replay only: the first plan seed (default 1); the seeds are FIRST .. "
         "FIRST + SEEDS - 1, so a later run can add seeds to an earlier one's",
+    )
+    parser.add_argument(
+        "--starts", type=bounded_int(1, MAX_STARTS), default=None,
+        help="replay only: replays of each plan (default 1): from the plan's first pose, then "
+        "from the base moved by seeded draws within 1e-9 m (replays part in their last bits "
+        "between processors; this shows whether a plan's outcome depends on them)",
     )
     parser.add_argument(
         "--workers", type=bounded_int(1, 256), default=None,
