@@ -394,7 +394,8 @@ def completion_tables(rows: list[dict], variant_count: int, seeds: range):
                 "yes" if row["completed"] else "no", f"{done}/{len(moves)}",
                 _ratio(max(m["friction_need"] for m in moves)),
                 f"{row['real_time_factor']:.2f}", row["reason"][:100])
-    variants_table = table("completion per variant: climbs completed / planned (plan seeds)",
+    counted = "replays (plan seeds x starts)" if several else "climbs (plan seeds)"
+    variants_table = table(f"completion per variant: {counted} completed / planned",
                            ("variant", "completed / planned", "planned / climbs"),
                            right=("completed / planned", "planned / climbs"))
     for label, (done, planned, total) in per_variant.items():
