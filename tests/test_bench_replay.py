@@ -157,20 +157,17 @@ def test_replay_options_are_refused_for_other_benchmarks(option, capsys):
             in capsys.readouterr().err)
 
 
-@pytest.mark.parametrize("value", ["0", "21", "two"])
-def test_seeds_out_of_range_are_refused(value, capsys):
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--seeds", "0"), ("--seeds", "21"), ("--seeds", "two"),
+     ("--first-seed", "0"), ("--first-seed", "-1"), ("--first-seed", "1000001"),
+     ("--first-seed", "three"), ("--starts", "0"), ("--starts", "11"), ("--starts", "two")],
+)
+def test_replay_counts_out_of_range_are_refused(option, value, capsys):
     with pytest.raises(SystemExit) as info:
-        main(["bench", "replay", "--seeds", value])
+        main(["bench", "replay", option, value])
     assert info.value.code == 2
-    assert "--seeds" in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("value", ["0", "-1", "1000001", "three"])
-def test_a_first_seed_out_of_range_is_refused(value, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["bench", "replay", "--first-seed", value])
-    assert info.value.code == 2
-    assert "--first-seed" in capsys.readouterr().err
+    assert option in capsys.readouterr().err
 
 
 def test_the_first_seed_moves_every_climb_to_its_seeds(monkeypatch):
@@ -204,14 +201,6 @@ def test_the_command_line_passes_the_first_seed_to_the_bench(monkeypatch):
     received.clear()
     assert main(["bench", "replay", "--starts", "3"]) == 0
     assert received == {"repeats": 200, "starts": 3}
-
-
-@pytest.mark.parametrize("value", ["0", "11", "two"])
-def test_starts_out_of_range_are_refused(value, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["bench", "replay", "--starts", value])
-    assert info.value.code == 2
-    assert "--starts" in capsys.readouterr().err
 
 
 def test_a_plans_folder_that_is_a_file_is_refused(tmp_path, capsys):
