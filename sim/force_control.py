@@ -34,12 +34,17 @@ the explicit integration's limit of 2); while the unloading foot's contact held 
 nothing showed, and once the foot carried less than about 25 N the base's yaw rate changed
 sign every step, growing 1.4-1.5x a step, until the other foot slid.
 
-With ``support_servo_share``, the light joints of every limb with a commanded load (a
-supporting limb) get the same feedforward torque, and their servos are bounded to that share
-of their torque limit: PyBullet adds a commanded torque to a servo's, so the servo still
-corrects tracking errors (implicitly, stable on any inertia), but beyond its share the
-feedforward, not the engine's solver, sets the torque, and with it the limb's wrench. A limb
-without a commanded load (lifted, swinging, placed) keeps full servos and no feedforward.
+With ``servo_shares`` (limb -> share), the light joints of every supporting limb named there
+(a limb with a commanded load) get the same feedforward torque, and their servos are bounded
+to that share of their torque limit: PyBullet adds a commanded torque to a servo's, so the
+servo still corrects tracking errors (implicitly, stable on any inertia), but beyond its share
+the feedforward, not the engine's solver, sets the torque, and with it the limb's wrench. A
+limb without a commanded load (lifted, swinging, placed), or not named, keeps full servos and
+no feedforward. This matters most for the feet: a sole on a rung touches it along a line
+across the sole, which carries no moment about the rung's axis, so the ankle's torque decides
+where along the sole the foot's force acts and with it the foot's tangential force (with the
+ankle 8 cm above the sole, 1 N m is about 12 N of friction); on a full servo the engine's
+solver chooses that torque (``sim.replay_verdicts.ReplaySettings.foot_servo_share``).
 """
 
 from __future__ import annotations
@@ -70,13 +75,15 @@ class ContactForceControl:
         saturation: Tracking error at which a joint's PD alone reaches its torque limit [rad].
         omega: Highest natural frequency of a joint's PD on its own inertia [rad/s].
         damping: Damping ratio of the joint PD [-].
-        support_servo_share: Share of their torque limit the light joints' servos keep on a
-            supporting limb, whose light joints then also get the feedforward torque [-];
-            None leaves every light joint on its full servo without feedforward.
+        servo_shares: Limb -> the share of their torque limit the light joints' servos
+            keep while that limb supports, its light joints then also getting the
+            feedforward torque [-] (a joint on several named supporting limbs' chains takes
+            the smallest share); limbs not named, and every limb without a commanded load,
+            keep full servos without feedforward.
     """
 
     def __init__(self, scene, simulation, joints, *, saturation: float, omega: float,
-                 damping: float, support_servo_share: float | None = None) -> None:
+                 damping: float, servo_shares: Mapping[str, float] | None = None) -> None:
         self.scene = scene
         self.simulation = simulation
         model = scene.model
@@ -119,7 +126,8 @@ class ContactForceControl:
                            for name, limb in robot.limbs.items()}
         self.last_torque = np.zeros(len(self.joints))
         self._engaged = False
-        self.support_servo_share = support_servo_share
+        #: limb -> the share its supporting light joints' servos keep (see the class)
+        self.servo_shares = dict(servo_shares or {})
         self._light_indices = [simulation.loaded.joints[n] for n in self.light]
         self._light_v = np.array([model.joints[model.getJointId(n)].idx_v
                                   for n in self.light], dtype=int)
@@ -129,7 +137,7 @@ class ContactForceControl:
         #: both arms'); it is a supporting limb's while any of them carries a load.
         self.light_limbs = tuple(chains.get(n, frozenset()) for n in self.light)
         self._light_feedforward = np.zeros(len(self.light))
-        self._light_on: np.ndarray | None = None  # which light joints' servos are bounded
+        self._light_share: np.ndarray | None = None  # each light joint's servo share
 
     def engage(self) -> None:
         """Switch the joints' velocity motors off: from now on only :meth:`apply` drives
@@ -189,7 +197,7 @@ class ContactForceControl:
                 force = wrench[:3]
                 moment = wrench[3:] - cross(data.oMf[frame].translation, force)
                 tau -= J[:3].T @ force + J[3:].T @ moment
-        if self.support_servo_share is not None:
+        if self.servo_shares:
             self._light_feedforward = np.clip(tau[self._light_v], -self._light_limit,
                                               self._light_limit)
         feedforward = tau[self.v_index]
@@ -212,19 +220,30 @@ class ContactForceControl:
         pybullet.setJointMotorControlArray(
             sim.loaded.robot, self.indices, pybullet.TORQUE_CONTROL,
             forces=torque.tolist(), physicsClientId=sim.client)
-        if self.support_servo_share is None or not self.light:
+        if not self.servo_shares or not self.light:
             return
-        supporting = {limb for limb, wrench in wrenches.items() if np.any(wrench)}
-        on = np.array([not limbs.isdisjoint(supporting) for limbs in self.light_limbs])
-        if self._light_on is None or not np.array_equal(on, self._light_on):
+        share = self.light_shares({limb for limb, wrench in wrenches.items()
+                                   if np.any(wrench)})
+        on = ~np.isnan(share)
+        if self._light_share is None or not np.array_equal(share, self._light_share,
+                                                           equal_nan=True):
             # the servo limits apply from the next track() on, the torques to the next step
-            share = np.where(on, self.support_servo_share, 1.0)
-            sim.set_servo_limits(dict(zip(self.light, share * self._light_limit, strict=True)))
-            self._light_on = on
+            limits = np.where(on, share, 1.0) * self._light_limit
+            sim.set_servo_limits(dict(zip(self.light, limits, strict=True)))
+            self._light_share = share
         pybullet.setJointMotorControlArray(
             sim.loaded.robot, self._light_indices, pybullet.TORQUE_CONTROL,
             forces=np.where(on, self._light_feedforward, 0.0).tolist(),
             physicsClientId=sim.client)
+
+    def light_shares(self, supporting) -> np.ndarray:
+        """Per light joint (:attr:`light` order), the share of its torque limit its servo
+        keeps while the limbs ``supporting`` carry loads: the smallest of
+        :attr:`servo_shares` over those of its limbs, NaN (its full servo, no feedforward)
+        when none is named."""
+        return np.array([min((self.servo_shares[limb] for limb in limbs
+                              if limb in supporting and limb in self.servo_shares),
+                             default=math.nan) for limbs in self.light_limbs])
 
 
 def _limb_chains(robot) -> dict[str, frozenset[str]]:

@@ -423,7 +423,7 @@ class _Runner:
                 self.control = ContactForceControl(
                     scene, sim, self.joints, saturation=settings.control_saturation,
                     omega=settings.control_bandwidth, damping=settings.control_damping,
-                    support_servo_share=settings.support_servo_share)
+                    servo_shares=_servo_shares(robot, settings))
                 torqued = set(self.control.joints)
                 #: servo slots still position-controlled: the fingers and the light joints
                 self.position_slots = np.array(
@@ -920,6 +920,19 @@ class _Runner:
             steps=steps,
             gain_share=None if self.control is None else self.control.least_gain_scale,
         )
+
+
+def _servo_shares(robot, settings: ReplaySettings) -> dict[str, float]:
+    """Limb -> the share of their torque limit its light joints' servos keep while it
+    supports (``support_servo_share`` for every limb, ``foot_servo_share`` for the feet)."""
+    shares: dict[str, float] = {}
+    for name in robot.limbs:
+        share = settings.support_servo_share
+        if name.endswith("_foot") and settings.foot_servo_share is not None:
+            share = settings.foot_servo_share
+        if share is not None:
+            shares[name] = share
+    return shares
 
 
 def _pace(wall_start: float, simulated: float) -> None:

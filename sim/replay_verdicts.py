@@ -81,7 +81,12 @@ class ReplaySettings:
             load moves from the old support's share to the new one's over this long,
             while every limb of both holds [s].
         control_saturation: Force control only: a joint's PD alone reaches its torque limit
-            at this tracking error [rad].
+            at this tracking error [rad]. The PD also turns tracking errors into contact
+            forces the plan did not ask for (at 0.05 rad a hip's 4000 N m/rad makes a few
+            mrad tens of newtons at the foot); 0.2, the tracking bound
+            ``joint_error_limit``, is four times softer: measured on v5's seed-4 plan of
+            ``rung bench replay`` (with ``foot_servo_share``), the force gap's median per
+            move fell from 10-40 N to 4-28 N (docs/replay-log.md).
         control_bandwidth: Force control only: highest natural frequency of a joint's PD on
             its own inertia [rad/s]; a joint that would be faster stays on its servo
             (measured at 1 ms steps: with 300 a released four-point stance stayed within
@@ -98,7 +103,18 @@ class ReplaySettings:
             with a commanded load also get the feedforward torque, and their servos are
             bounded to this share of their torque limit, so that beyond it the commanded
             wrench, not the engine's solver, loads the limb; a moving limb's keep full servos
-            (:mod:`sim.force_control`). None (default): full servos, no feedforward.
+            (:mod:`sim.force_control`). None (default): full servos, no feedforward (bounded
+            wrists chattered: measured 0.2-0.36 rad off the plan).
+        foot_servo_share: Force control only: the same for the feet alone (their light
+            joints: the ankles' roll, in some poses their pitch), overriding
+            ``support_servo_share`` there. A sole touches a rung along a line, which
+            carries no moment about the rung's axis, so the ankle's torque sets the foot's
+            tangential force (1 N m is about 12 N with the ankle 8 cm above the sole), and a
+            full servo leaves that torque to the engine's solver. The default 0.01 (2 N m
+            on the humanoid's 200 N m ankles: at most about 25 N of friction left to the
+            solver, against the 12-24 N m/rad a foot loaded with 200-400 N needs not to
+            roll on a 2 cm rung) was chosen among 0.002-0.02 on one plan
+            (docs/replay-log.md). None: full servos, no feedforward.
         start_offset: The robot starts with its base moved from the plan's first waypoint
             by a seeded draw (``start_offset_seed``) uniform within this distance on each
             axis [m], at most :data:`MAX_START_OFFSET` (0, the default: the plan's pose
@@ -125,11 +141,12 @@ class ReplaySettings:
     loaded_limb: float = 0.05
     control: str = "force"
     load_time: float = 0.5
-    control_saturation: float = 0.05
+    control_saturation: float = 0.2
     control_bandwidth: float = 300.0
     control_damping: float = 1.0
     load_sharing: str = "widest_floor"
     support_servo_share: float | None = None
+    foot_servo_share: float | None = 0.01
     start_offset: float = 0.0
     start_offset_seed: int = 0
 
@@ -160,13 +177,14 @@ class ReplaySettings:
         ):
             raise ReplayInputError.for_field("ReplaySettings.grasp_gap", self.grasp_gap,
                                              "None or a gap in [0, 0.02] [m]")
-        share = self.support_servo_share
-        if share is not None and (
-            isinstance(share, bool) or not isinstance(share, (int, float))
-            or not (math.isfinite(share) and 0.0 < share <= 1.0)
-        ):
-            raise ReplayInputError.for_field("ReplaySettings.support_servo_share", share,
-                                             "None or a share of the torque limit in (0, 1]")
+        for name in ("support_servo_share", "foot_servo_share"):
+            share = getattr(self, name)
+            if share is not None and (
+                isinstance(share, bool) or not isinstance(share, (int, float))
+                or not (math.isfinite(share) and 0.0 < share <= 1.0)
+            ):
+                raise ReplayInputError.for_field(f"ReplaySettings.{name}", share,
+                                                 "None or a share of the torque limit in (0, 1]")
         if self.load_sharing not in LOAD_SHARINGS:
             raise ReplayInputError.for_field("ReplaySettings.load_sharing", self.load_sharing,
                                              f"one of {', '.join(LOAD_SHARINGS)}")
@@ -222,6 +240,7 @@ class ReplaySettings:
             "control_damping": self.control_damping,
             "load_sharing": self.load_sharing,
             "support_servo_share": self.support_servo_share,
+            "foot_servo_share": self.foot_servo_share,
             "start_offset": self.start_offset,
             "start_offset_seed": self.start_offset_seed,
         }
@@ -280,8 +299,12 @@ class ReplaySettings:
                 self.load_sharing == "widest_floor" else "no contact above the friction need"),
                ("support_servo_share", "off" if self.support_servo_share is None
                 else f"{self.support_servo_share:g} of the limit",
-                "full servos on ankles and wrists" if self.support_servo_share is None
-                else "supporting limbs' light joints: feedforward, servos bounded to this")]
+                "full servos on the hands' light joints" if self.support_servo_share is None
+                else "supporting limbs' light joints: feedforward, servos bounded to this"),
+               ("foot_servo_share", "off" if self.foot_servo_share is None
+                else f"{self.foot_servo_share:g} of the limit",
+                "full servos on the ankles" if self.foot_servo_share is None
+                else "supporting feet's light joints: feedforward, servos bounded to this")]
               if self.control == "force" else []),
             ("start_offset", "none" if not self.start_offset else
              f"{self.start_offset:g} m, seed {self.start_offset_seed}",

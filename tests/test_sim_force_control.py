@@ -25,7 +25,7 @@ def _body_joints(scene: Scene, simulation: Simulation) -> list[str]:
 
 def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=500,
           share=None, motor_torques=None):
-    """Run force control at ``q`` for ``steps`` ms (``share``: its ``support_servo_share``);
+    """Run force control at ``q`` for ``steps`` ms (``share``: every limb's servo share);
     (largest joint error [rad] at the end, base drift [m], controller, simulation readings of
     the engine's contact forces). ``motor_torques``, a dict, collects per light joint the
     largest servo torque the engine applied over the last half of the run [N m]."""
@@ -35,7 +35,9 @@ def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=5
         sim.track(targets)
         sim.step(300)
         control = ContactForceControl(scene, sim, _body_joints(scene, sim), saturation=0.05,
-                                      omega=300.0, damping=1.0, support_servo_share=share)
+                                      omega=300.0, damping=1.0,
+                                      servo_shares=None if share is None
+                                      else dict.fromkeys(scene.robot.limbs, share))
         if not gravity_term:
             control.model = control.model.copy()
             control.model.gravity.linear[:] = 0.0
@@ -106,7 +108,7 @@ def test_gravity_compensation_holds_a_pinned_robot_still(ladder_stance):
 def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
     """Released on four holds, the engine's contact solver applies per limb the force the
     controller commands (the least-norm distribution of the stance's contacts), within 5 %
-    of the weight, and the base stays within 5 mm; with a ``support_servo_share`` the
+    of the weight, and the base stays within 5 mm; with a servo share on every limb the
     engine's servo torque on every light joint of these supporting limbs (read back from
     PyBullet) stays within that share of the joint's limit, the feedforward doing the rest."""
     scene, stance, q = ladder_stance

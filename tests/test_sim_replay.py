@@ -158,6 +158,8 @@ def test_bad_settings():
     for share in (0.0, -0.5, 1.5, float("inf"), float("nan"), True, "0.2"):
         with pytest.raises(ReplayInputError, match="support_servo_share"):
             ReplaySettings(support_servo_share=share)
+        with pytest.raises(ReplayInputError, match="foot_servo_share"):
+            ReplaySettings(foot_servo_share=share)
     names = [row[0] for row in ReplaySettings().describe()]
     for name in ("joint_error_limit", "slip_distance", "lost_after", "drift_limit",
                  "finger_time", "time_step", "loaded_limb", "support_servo_share"):
@@ -166,6 +168,45 @@ def test_bad_settings():
                   ReplaySettings(support_servo_share=0.25).describe())
     assert shared["support_servo_share"] == "0.25 of the limit"
     assert ReplaySettings(support_servo_share=0.25).to_dict()["support_servo_share"] == 0.25
+    assert shared["foot_servo_share"] == "0.01 of the limit"  # the default
+    assert dict((row[0], row[1]) for row in ReplaySettings(
+        foot_servo_share=None).describe())["foot_servo_share"] == "off"
+    assert ReplaySettings().to_dict()["foot_servo_share"] == 0.01
+
+
+def test_servo_shares_per_limb(caged_scene):
+    """The feet take ``foot_servo_share``, the hands ``support_servo_share``; a foot falls
+    back to ``support_servo_share`` when ``foot_servo_share`` is off."""
+    from sim.replay import _servo_shares
+
+    robot = caged_scene.robot
+    feet = {"left_foot", "right_foot"}
+    assert set(robot.limbs) == feet | {"left_hand", "right_hand"}
+    assert _servo_shares(robot, ReplaySettings()) == dict.fromkeys(feet, 0.01)
+    assert _servo_shares(robot, ReplaySettings(foot_servo_share=None)) == {}
+    both = _servo_shares(robot, ReplaySettings(support_servo_share=0.3,
+                                               foot_servo_share=0.02))
+    assert both == {"left_foot": 0.02, "right_foot": 0.02, "left_hand": 0.3,
+                    "right_hand": 0.3}
+    assert _servo_shares(robot, ReplaySettings(support_servo_share=0.3,
+                                               foot_servo_share=None)) == dict.fromkeys(
+        robot.limbs, 0.3)
+
+
+def test_light_joint_shares_follow_their_supporting_limbs():
+    """A light joint keeps the smallest share of its named supporting limbs; one on no named
+    supporting limb keeps its full servo (NaN)."""
+    from sim.force_control import ContactForceControl
+
+    control = ContactForceControl.__new__(ContactForceControl)  # only the shares' state
+    control.servo_shares = {"left_foot": 0.01, "left_hand": 0.3, "right_hand": 0.2}
+    control.light_limbs = (frozenset({"left_foot"}), frozenset({"right_foot"}),
+                           frozenset({"left_hand", "right_hand"}), frozenset())
+    shares = control.light_shares({"left_foot", "right_foot", "left_hand", "right_hand"})
+    assert shares[0] == 0.01 and shares[2] == 0.2
+    assert np.isnan(shares[1]) and np.isnan(shares[3])
+    lifted = control.light_shares({"right_foot", "right_hand"})  # left foot, left hand moving
+    assert np.isnan(lifted[0]) and lifted[2] == 0.2
 
 
 def test_start_offset_settings():
@@ -544,7 +585,9 @@ def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):
 
 @pytest.mark.parametrize(("option", "value"), [("--control", "torque"),
                                                ("--support-servo-share", "1.5"),
-                                               ("--support-servo-share", "0")])
+                                               ("--support-servo-share", "0"),
+                                               ("--foot-servo-share", "0"),
+                                               ("--foot-servo-share", "none")])
 def test_cli_unknown_control_or_bad_share(tmp_path, standing_plan, capsys, option, value):
     from rung.cli import main
 
@@ -553,6 +596,33 @@ def test_cli_unknown_control_or_bad_share(tmp_path, standing_plan, capsys, optio
         main(["replay", str(path), option, value])
     assert info.value.code == 2
     assert option in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("extra", "expected"), [([], 0.01), (["--foot-servo-share", "off"], None),
+                                               (["--foot-servo-share", "0.02"], 0.02)])
+def test_cli_passes_the_foot_servo_share_on(tmp_path, standing_plan, monkeypatch, extra,
+                                            expected):
+    """``--foot-servo-share`` reaches the replay's settings: omitted, the settings' default;
+    ``off``, None; a number, that share."""
+    import importlib
+
+    from rung.cli import main
+
+    module = importlib.import_module("sim.replay")  # (the package exports replay() by name)
+
+    class Handed(Exception):
+        pass
+
+    handed = []
+
+    def record(scene, plan, *, settings, **kwargs):
+        handed.append(settings)
+        raise Handed
+
+    monkeypatch.setattr(module, "replay", record)
+    path = save_plan(standing_plan, tmp_path / "plan.json")
+    main(["replay", str(path), *extra])  # (the CLI reports the exception as internal)
+    assert handed[0].foot_servo_share == expected
 
 
 def test_cli_missing_plan(tmp_path, capsys):

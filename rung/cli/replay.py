@@ -19,6 +19,18 @@ MAX_FINGER_TORQUE = 150.0
 #: Largest --start-offset [m]: sim.replay_verdicts.MAX_START_OFFSET, not imported while the
 #: parser is built (the sim stack is heavy); a test keeps the two equal.
 MAX_START_OFFSET = 1e-6
+#: What ``--foot-servo-share off`` parses to: the feet keep their full servos.
+OFF = "off"
+
+
+def _share_or_off(text: str):
+    """An argparse ``type``: ``off`` or a share of the torque limit in (0, 1]."""
+    if text.strip().lower() == OFF:
+        return OFF
+    try:
+        return bounded_float(0.0, 1.0, unit="of the torque limit")(text)
+    except argparse.ArgumentTypeError as error:
+        raise argparse.ArgumentTypeError(f"{error} or 'off'") from None
 
 
 def add_parser(subparsers) -> None:
@@ -66,9 +78,16 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--support-servo-share", type=bounded_float(0.0, 1.0, unit="of the torque limit"),
         default=None, metavar="SHARE",
-        help="force control: the ankles' and wrists' servos of the supporting limbs run at "
-             "this share of their torque limit, with the commanded contact wrench as a "
-             "feedforward torque (default: full servos, no feedforward)",
+        help="force control: the light joints' servos (the wrists, and the ankles unless "
+             "--foot-servo-share says otherwise) of the supporting limbs run at this share of "
+             "their torque limit, with the commanded contact wrench as a feedforward torque "
+             "(default: full servos, no feedforward)",
+    )
+    parser.add_argument(
+        "--foot-servo-share", type=_share_or_off, default=None, metavar="SHARE",
+        help="force control: the same for the supporting feet alone, whose ankle torque sets "
+             "a sole's friction on its rung (default 0.01 of the torque limit, 2 N m on the "
+             "humanoid's ankles; 'off': full servos, no feedforward)",
     )
     parser.add_argument(
         "--start-offset", type=bounded_float(0.0, MAX_START_OFFSET, unit="m", include_low=True),
@@ -158,10 +177,12 @@ def _replay_with_progress(replay, scene, plan, args, video):
 
         from sim.replay import ReplaySettings
 
+        feet = {} if args.foot_servo_share is None else {
+            "foot_servo_share": None if args.foot_servo_share == OFF else args.foot_servo_share}
         settings = ReplaySettings(control=args.control, load_sharing=args.load_sharing,
                                   support_servo_share=args.support_servo_share,
                                   start_offset=args.start_offset,
-                                  start_offset_seed=args.start_offset_seed)
+                                  start_offset_seed=args.start_offset_seed, **feet)
         return replay(scene, plan, settings=settings,
                       finger_torque=args.finger_torque, gui=args.gui, progress=report,
                       video=video)
