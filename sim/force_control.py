@@ -20,7 +20,9 @@ left on its position servo (which PyBullet integrates implicitly): on the humano
 steps, 0.05 rad and 300 rad/s keep 9-13 joints torque-controlled in the climbing poses
 measured (the hips' roll and pitch, the waist, the shoulders' pitch and roll, in some poses
 the knees and elbows) and leave the ankles and wrists on their servos (measured:
-torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad at 150-300 rad/s).
+torque-controlled, the wrists chattered and left the plan by 0.3-0.6 rad at 150-300 rad/s);
+0.2 rad keeps 17 in the first pose of a climb (the ankles' pitch and the elbows join them),
+leaving the ankles' roll, the shoulders' yaw and the wrists.
 Torques are clipped to the joints' limits. The fingers stay position-servoed (the grip is
 theirs).
 

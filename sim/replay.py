@@ -10,7 +10,7 @@ the plan's contact forces in the distribution that needs the least friction, plu
 PD; where the support changes, that commanded load moves from the old support's share to
 the new one's over ``load_time`` before the limb lets go (and after it arrives). The other
 joints, and every joint with ``control = "position"``, are torque-limited position servos
-with velocity feed-forward.
+with velocity feed-forward (``foot_servo_share`` bounds a supporting foot's, off by default).
 
 Fingers: a hand that leaves its hold opens its fingers (to their lower limits) first, while
 the arm holds the segment's first waypoint for ``finger_time``; a hand that arrives closes

@@ -83,10 +83,11 @@ class ReplaySettings:
         control_saturation: Force control only: a joint's PD alone reaches its torque limit
             at this tracking error [rad]. The PD also turns tracking errors into contact
             forces the plan did not ask for (at 0.05 rad a hip's 4000 N m/rad makes a few
-            mrad tens of newtons at the foot); 0.2, the tracking bound
-            ``joint_error_limit``, is four times softer: measured on v5's seed-4 plan of
-            ``rung bench replay`` (with ``foot_servo_share``), the force gap's median per
-            move fell from 10-40 N to 4-28 N (docs/replay-log.md).
+            mrad tens of newtons at a foot). Measured with 0.2 and ``foot_servo_share``
+            0.01 (docs/replay-log.md): on v5's seed-4 plan of ``rung bench replay`` the
+            force gap's median per move fell from 10-40 N to 4-28 N and the climb completed,
+            but over the bench's 16 climbs of plan seeds 1-2, 11 completed against 14 at
+            0.05 and full servos (hands slid instead), so 0.05 stays.
         control_bandwidth: Force control only: highest natural frequency of a joint's PD on
             its own inertia [rad/s]; a joint that would be faster stays on its servo
             (measured at 1 ms steps: with 300 a released four-point stance stayed within
@@ -110,11 +111,11 @@ class ReplaySettings:
             ``support_servo_share`` there. A sole touches a rung along a line, which
             carries no moment about the rung's axis, so the ankle's torque sets the foot's
             tangential force (1 N m is about 12 N with the ankle 8 cm above the sole), and a
-            full servo leaves that torque to the engine's solver. The default 0.01 (2 N m
-            on the humanoid's 200 N m ankles: at most about 25 N of friction left to the
-            solver, against the 12-24 N m/rad a foot loaded with 200-400 N needs not to
-            roll on a 2 cm rung) was chosen among 0.002-0.02 on one plan
-            (docs/replay-log.md). None: full servos, no feedforward.
+            full servo leaves that torque to the engine's solver. None (default): full
+            servos, no feedforward. Measured (docs/replay-log.md): 0.01 (2 N m on the
+            humanoid's 200 N m ankles) with ``control_saturation`` 0.2 completed v5's
+            seed-4 and v2's seed-3 plans, which fail with the defaults, but 11 of the
+            bench's 16 climbs of plan seeds 1-2 against 14 with the defaults.
         start_offset: The robot starts with its base moved from the plan's first waypoint
             by a seeded draw (``start_offset_seed``) uniform within this distance on each
             axis [m], at most :data:`MAX_START_OFFSET` (0, the default: the plan's pose
@@ -141,12 +142,12 @@ class ReplaySettings:
     loaded_limb: float = 0.05
     control: str = "force"
     load_time: float = 0.5
-    control_saturation: float = 0.2
+    control_saturation: float = 0.05
     control_bandwidth: float = 300.0
     control_damping: float = 1.0
     load_sharing: str = "widest_floor"
     support_servo_share: float | None = None
-    foot_servo_share: float | None = 0.01
+    foot_servo_share: float | None = None
     start_offset: float = 0.0
     start_offset_seed: int = 0
 

@@ -24,8 +24,8 @@ def _body_joints(scene: Scene, simulation: Simulation) -> list[str]:
 
 
 def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=500,
-          share=None, motor_torques=None):
-    """Run force control at ``q`` for ``steps`` ms (``share``: every limb's servo share);
+          shares=None, motor_torques=None):
+    """Run force control at ``q`` for ``steps`` ms (``shares``: its ``servo_shares``);
     (largest joint error [rad] at the end, base drift [m], controller, simulation readings of
     the engine's contact forces). ``motor_torques``, a dict, collects per light joint the
     largest servo torque the engine applied over the last half of the run [N m]."""
@@ -35,9 +35,7 @@ def _hold(scene, q, *, gravity_term: bool, release: bool, wrenches=None, steps=5
         sim.track(targets)
         sim.step(300)
         control = ContactForceControl(scene, sim, _body_joints(scene, sim), saturation=0.05,
-                                      omega=300.0, damping=1.0,
-                                      servo_shares=None if share is None
-                                      else dict.fromkeys(scene.robot.limbs, share))
+                                      omega=300.0, damping=1.0, servo_shares=shares)
         if not gravity_term:
             control.model = control.model.copy()
             control.model.gravity.linear[:] = 0.0
@@ -104,13 +102,15 @@ def test_gravity_compensation_holds_a_pinned_robot_still(ladder_stance):
     assert sagging > 4 * error and sagging > 2e-3, (sagging, error)
 
 
-@pytest.mark.parametrize("share", [None, 0.2])
-def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
+@pytest.mark.parametrize(("limbs", "share"), [((), None), (("hand", "foot"), 0.2),
+                                              (("foot",), 0.01)])
+def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, limbs, share):
     """Released on four holds, the engine's contact solver applies per limb the force the
     controller commands (the least-norm distribution of the stance's contacts), within 5 %
-    of the weight, and the base stays within 5 mm; with a servo share on every limb the
-    engine's servo torque on every light joint of these supporting limbs (read back from
-    PyBullet) stays within that share of the joint's limit, the feedforward doing the rest."""
+    of the weight, and the base stays within 5 mm; with servo shares on some limbs (every
+    limb, or the feet alone as ``foot_servo_share`` does) the engine's servo torque on every light
+    joint of those supporting limbs (read back from PyBullet) stays within that share of the
+    joint's limit, the feedforward doing the rest."""
     scene, stance, q = ladder_stance
     contacts = scene.contacts(q, stance)
     com = scene.center_of_mass(q)
@@ -127,9 +127,10 @@ def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
         wrench = wrenches.setdefault(limb, np.zeros(6))
         wrench[:3] += force
         wrench[3:] += np.cross(contact.position, force)
+    shares = {n: share for n in scene.robot.limbs if n.split("_")[1] in limbs}
     motor: dict[str, float] = {}
     _, drift, control, engine = _hold(scene, q, gravity_term=True, release=True,
-                                      wrenches=wrenches, steps=1000, share=share,
+                                      wrenches=wrenches, steps=1000, shares=shares,
                                       motor_torques=motor)
     assert drift < 5e-3
     weight = mass * GRAVITY
@@ -137,9 +138,10 @@ def test_engine_contact_forces_are_the_commanded_ones(ladder_stance, share):
         measured = engine.get(limb, np.zeros(3))
         assert np.linalg.norm(measured - force) < 0.05 * weight, (limb, measured, force)
     if share is not None:
-        on_limbs = [n for n, limbs in zip(control.light, control.light_limbs, strict=True)
-                    if limbs & set(wrenches)]
-        assert any("ankle" in n for n in on_limbs) and any("wrist" in n for n in on_limbs)
+        on_limbs = [n for n, chain in zip(control.light, control.light_limbs, strict=True)
+                    if chain & set(shares) & set(wrenches)]
+        assert any("ankle" in n for n in on_limbs)
+        assert any("wrist" in n for n in on_limbs) == ("hand" in limbs)
         for name in on_limbs:
             limit = control.simulation.torque_limits[name]
             assert motor[name] <= share * limit * (1.0 + 1e-6), (name, motor[name], limit)

@@ -168,10 +168,11 @@ def test_bad_settings():
                   ReplaySettings(support_servo_share=0.25).describe())
     assert shared["support_servo_share"] == "0.25 of the limit"
     assert ReplaySettings(support_servo_share=0.25).to_dict()["support_servo_share"] == 0.25
-    assert shared["foot_servo_share"] == "0.01 of the limit"  # the default
+    assert shared["foot_servo_share"] == "off"  # the default
     assert dict((row[0], row[1]) for row in ReplaySettings(
-        foot_servo_share=None).describe())["foot_servo_share"] == "off"
-    assert ReplaySettings().to_dict()["foot_servo_share"] == 0.01
+        foot_servo_share=0.01).describe())["foot_servo_share"] == "0.01 of the limit"
+    assert ReplaySettings(foot_servo_share=0.01).to_dict()["foot_servo_share"] == 0.01
+    assert ReplaySettings().to_dict()["foot_servo_share"] is None
 
 
 def test_servo_shares_per_limb(caged_scene):
@@ -182,8 +183,9 @@ def test_servo_shares_per_limb(caged_scene):
     robot = caged_scene.robot
     feet = {"left_foot", "right_foot"}
     assert set(robot.limbs) == feet | {"left_hand", "right_hand"}
-    assert _servo_shares(robot, ReplaySettings()) == dict.fromkeys(feet, 0.01)
-    assert _servo_shares(robot, ReplaySettings(foot_servo_share=None)) == {}
+    assert _servo_shares(robot, ReplaySettings()) == {}  # the default: full servos
+    assert _servo_shares(robot, ReplaySettings(foot_servo_share=0.01)) == dict.fromkeys(
+        feet, 0.01)
     both = _servo_shares(robot, ReplaySettings(support_servo_share=0.3,
                                                foot_servo_share=0.02))
     assert both == {"left_foot": 0.02, "right_foot": 0.02, "left_hand": 0.3,
@@ -587,7 +589,9 @@ def test_cli_bad_options(tmp_path, standing_plan, capsys, extra, words):
                                                ("--support-servo-share", "1.5"),
                                                ("--support-servo-share", "0"),
                                                ("--foot-servo-share", "0"),
-                                               ("--foot-servo-share", "none")])
+                                               ("--foot-servo-share", "none"),
+                                               ("--control-saturation", "0"),
+                                               ("--control-saturation", "nan")])
 def test_cli_unknown_control_or_bad_share(tmp_path, standing_plan, capsys, option, value):
     from rung.cli import main
 
@@ -598,12 +602,16 @@ def test_cli_unknown_control_or_bad_share(tmp_path, standing_plan, capsys, optio
     assert option in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("extra", "expected"), [([], 0.01), (["--foot-servo-share", "off"], None),
-                                               (["--foot-servo-share", "0.02"], 0.02)])
+@pytest.mark.parametrize(("extra", "expected"), [
+    ([], {"foot_servo_share": None, "control_saturation": 0.05}),
+    (["--foot-servo-share", "off"], {"foot_servo_share": None}),
+    (["--foot-servo-share", "0.02"], {"foot_servo_share": 0.02}),
+    (["--control-saturation", "0.2"], {"control_saturation": 0.2}),
+])
 def test_cli_passes_the_foot_servo_share_on(tmp_path, standing_plan, monkeypatch, extra,
                                             expected):
-    """``--foot-servo-share`` reaches the replay's settings: omitted, the settings' default;
-    ``off``, None; a number, that share."""
+    """``--foot-servo-share`` and ``--control-saturation`` reach the replay's settings:
+    omitted, the settings' defaults; ``off``, None; a number, that value."""
     import importlib
 
     from rung.cli import main
@@ -622,7 +630,8 @@ def test_cli_passes_the_foot_servo_share_on(tmp_path, standing_plan, monkeypatch
     monkeypatch.setattr(module, "replay", record)
     path = save_plan(standing_plan, tmp_path / "plan.json")
     main(["replay", str(path), *extra])  # (the CLI reports the exception as internal)
-    assert handed[0].foot_servo_share == expected
+    for name, value in expected.items():
+        assert getattr(handed[0], name) == value
 
 
 def test_cli_missing_plan(tmp_path, capsys):

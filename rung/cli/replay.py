@@ -41,7 +41,8 @@ def add_parser(subparsers) -> None:
             "Load the plan's scene, start pinned in its first waypoint, release the base and "
             "track the waypoints: by default the hips, waist and shoulders torque-controlled to "
             "command the plan's contact forces, the other joints on their torque-limited servos "
-            "(fingers open before a hand leaves its hold and close when it arrives). Every sample "
+            "(fingers open before a hand leaves its hold and close when it arrives). Every "
+            "sample "
             "evaluates the engine's contacts with lp and measures tracking errors, holds and "
             "slips; each segment and move gets a verdict, with the plan's predicted strength "
             "ratio beside the measured one. Exit status 0 when the whole plan completed, 1 when "
@@ -86,8 +87,13 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--foot-servo-share", type=_share_or_off, default=None, metavar="SHARE",
         help="force control: the same for the supporting feet alone, whose ankle torque sets "
-             "a sole's friction on its rung (default 0.01 of the torque limit, 2 N m on the "
-             "humanoid's ankles; 'off': full servos, no feedforward)",
+             "a sole's friction on its rung (default and 'off': full servos, no feedforward)",
+    )
+    parser.add_argument(
+        "--control-saturation", type=bounded_float(0.0, 1.0, unit="rad"), default=None,
+        metavar="RAD",
+        help="force control: the tracking error at which a joint's PD alone reaches its "
+             "torque limit (default 0.05; larger is softer)",
     )
     parser.add_argument(
         "--start-offset", type=bounded_float(0.0, MAX_START_OFFSET, unit="m", include_low=True),
@@ -177,12 +183,14 @@ def _replay_with_progress(replay, scene, plan, args, video):
 
         from sim.replay import ReplaySettings
 
-        feet = {} if args.foot_servo_share is None else {
+        chosen = {} if args.foot_servo_share is None else {
             "foot_servo_share": None if args.foot_servo_share == OFF else args.foot_servo_share}
+        if args.control_saturation is not None:
+            chosen["control_saturation"] = args.control_saturation
         settings = ReplaySettings(control=args.control, load_sharing=args.load_sharing,
                                   support_servo_share=args.support_servo_share,
                                   start_offset=args.start_offset,
-                                  start_offset_seed=args.start_offset_seed, **feet)
+                                  start_offset_seed=args.start_offset_seed, **chosen)
         return replay(scene, plan, settings=settings,
                       finger_torque=args.finger_torque, gui=args.gui, progress=report,
                       video=video)
