@@ -41,8 +41,7 @@ def add_parser(subparsers) -> None:
             "Load the plan's scene, start pinned in its first waypoint, release the base and "
             "track the waypoints: by default the hips, waist and shoulders torque-controlled to "
             "command the plan's contact forces, the other joints on their torque-limited servos "
-            "(fingers open before a hand leaves its hold and close when it arrives). Every "
-            "sample "
+            "(fingers open before a hand leaves its hold and close when it arrives). Every sample "
             "evaluates the engine's contacts with lp and measures tracking errors, holds and "
             "slips; each segment and move gets a verdict, with the plan's predicted strength "
             "ratio beside the measured one. Exit status 0 when the whole plan completed, 1 when "
@@ -90,7 +89,9 @@ def add_parser(subparsers) -> None:
              "a sole's friction on its rung (default and 'off': full servos, no feedforward)",
     )
     parser.add_argument(
-        "--control-saturation", type=bounded_float(0.0, 1.0, unit="rad"), default=None,
+        "--control-saturation", type=bounded_float(
+            0.0, 1.0, unit="rad", reason="a PD that saturates beyond a radian tracks nothing"),
+        default=None,
         metavar="RAD",
         help="force control: the tracking error at which a joint's PD alone reaches its "
              "torque limit (default 0.05; larger is softer)",
