@@ -224,3 +224,12 @@ def test_a_climb_row_is_planned_and_replayed(tmp_path):
     assert len(row["moves"]) == 2  # a foot to rung 1, then the other
     assert all(0.0 < m["friction_need"] <= 1.0 for m in row["moves"])
     assert row["real_time_factor"] > 0.0 and row["plan_duration"] > 0.0
+
+
+def test_the_cli_names_the_bench_start_offset():
+    """The CLI's copy of the draws' start offset (kept out of the parser's imports) is the
+    bench's."""
+    from rung.bench.replay import START_OFFSET
+    from rung.cli import bench as cli_bench
+
+    assert cli_bench.START_OFFSET == START_OFFSET

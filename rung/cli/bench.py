@@ -26,6 +26,9 @@ MAX_SEEDS = 20
 MAX_FIRST_SEED = 1_000_000
 #: Most starts per plan of ``rung bench replay`` (each is a replay of minutes).
 MAX_STARTS = 10
+#: The start offset of its draws [m]: rung.bench.replay.START_OFFSET, not imported while the
+#: parser is built (it would load numpy); a test keeps the two equal.
+START_OFFSET = 1e-9
 #: Options only ``rung bench replay`` takes (when not given, its ``run`` has the defaults).
 REPLAY_OPTIONS = ("seeds", "first_seed", "starts", "workers", "diagnose", "plans")
 
@@ -55,8 +58,8 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--starts", type=bounded_int(1, MAX_STARTS), default=None,
         help="replay only: replays of each plan (default 1): from the plan's first pose, then "
-        "from the base moved by seeded draws within 1e-9 m (replays part in their last bits "
-        "between processors; this shows whether a plan's outcome depends on them)",
+        f"from the base moved by seeded draws within {START_OFFSET:g} m (replays part in their "
+        "last bits between processors; this shows whether a plan's outcome depends on them)",
     )
     parser.add_argument(
         "--workers", type=bounded_int(1, 256), default=None,
