@@ -2,12 +2,14 @@
 (engine_contacts.py), and the paper's experiments (tilt.py, table4.py, table5.py,
 accuracy.py), each declaring its constants and printing them with the physics settings
 (settings.py) in its report (report.py). Import the modules directly; importing the package
-loads no simulator. Replaying a plan (replay.py) is exported here::
+loads no simulator. Replaying a plan (replay.py), the physics settings and the layer's base
+error are exported here::
 
     from sim import replay
     result = replay(None, planner.load_plan("plan.json"))   # the plan's own scene
 """
 
+from sim.errors import SimError
 from sim.replay import (
     FAILURE_KINDS,
     MoveVerdict,
@@ -23,6 +25,7 @@ from sim.replay import (
     replay,
     scene_of_plan,
 )
+from sim.settings import SimSettings
 
 __all__: list[str] = [
     "FAILURE_KINDS",
@@ -33,6 +36,8 @@ __all__: list[str] = [
     "ReplaySample",
     "ReplaySettings",
     "SegmentVerdict",
+    "SimError",
+    "SimSettings",
     "check_plan_scene",
     "move_plan",
     "predicted_ratios",

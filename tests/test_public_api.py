@@ -29,3 +29,23 @@ def test_stability_imports_no_robotics_stack():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("package, name", [
+    ("stability", "StabilityError"), ("scenes", "ScenesError"), ("ik", "IKError"),
+    ("planner", "PlannerError"), ("sim", "SimError"), ("web", "WebError"),
+])
+def test_each_layer_exports_its_base_error(package, name):
+    """The README's Layout section names each layer's base error; each is exported by its
+    package."""
+    error = getattr(importlib.import_module(package), name)
+    assert issubclass(error, Exception)
+    assert name in importlib.import_module(package).__all__
+
+
+def test_sim_exports_its_physics_settings():
+    """The README refers to the physics settings as ``sim.SimSettings``."""
+    import sim
+    from sim.settings import SimSettings
+
+    assert sim.SimSettings is SimSettings
