@@ -139,7 +139,9 @@ class ContactForceControl:
         #: both arms'); it is a supporting limb's while any of them carries a load.
         self.light_limbs = tuple(chains.get(n, frozenset()) for n in self.light)
         self._light_feedforward = np.zeros(len(self.light))
-        self._light_share: np.ndarray | None = None  # each light joint's servo share
+        #: the supporting limbs the light joints' servo limits were last set for
+        self._light_support: frozenset[str] | None = None
+        self._light_on = np.zeros(len(self.light), dtype=bool)  # bounded, with feedforward
 
     def engage(self) -> None:
         """Switch the joints' velocity motors off: from now on only :meth:`apply` drives
@@ -224,18 +226,17 @@ class ContactForceControl:
             forces=torque.tolist(), physicsClientId=sim.client)
         if not self.servo_shares or not self.light:
             return
-        share = self.light_shares({limb for limb, wrench in wrenches.items()
-                                   if np.any(wrench)})
-        on = ~np.isnan(share)
-        if self._light_share is None or not np.array_equal(share, self._light_share,
-                                                           equal_nan=True):
+        supporting = frozenset(limb for limb, wrench in wrenches.items() if np.any(wrench))
+        if supporting != self._light_support:  # the shares are a function of the support
+            share = self.light_shares(supporting)
+            self._light_on = ~np.isnan(share)
             # the servo limits apply from the next track() on, the torques to the next step
-            limits = np.where(on, share, 1.0) * self._light_limit
+            limits = np.where(self._light_on, share, 1.0) * self._light_limit
             sim.set_servo_limits(dict(zip(self.light, limits, strict=True)))
-            self._light_share = share
+            self._light_support = supporting
         pybullet.setJointMotorControlArray(
             sim.loaded.robot, self._light_indices, pybullet.TORQUE_CONTROL,
-            forces=np.where(on, self._light_feedforward, 0.0).tolist(),
+            forces=np.where(self._light_on, self._light_feedforward, 0.0).tolist(),
             physicsClientId=sim.client)
 
     def light_shares(self, supporting) -> np.ndarray:
